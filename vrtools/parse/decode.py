@@ -1,0 +1,153 @@
+"""Syntax nodes to values, on demand. Only this module turns payload text into NumPy arrays."""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+import numpy as np
+
+from . import codecs
+from .errors import VrsceneError
+from .parser import payload_text
+from .syntax import Document, VCall, VName, VNode, VNumber, VString, VTextList, VTuple
+from .values import AColor, Color, Interpolated, Matrix, OutputRef, PluginRef, String, Transform, Vector
+
+#: dtype and row width of each hex list's elements
+HEX_LAYOUT: dict[str, tuple[str, int]] = {
+    "ListIntHex": ("<i4", 1), "ListFloatHex": ("<f4", 1),
+    "ListVectorHex": ("<f4", 3), "ListColorHex": ("<f4", 3),
+}
+_TEXT_LIST_STRIP = re.compile(r"Vector\(|Color\(|\)|\s+")
+
+
+def _number(text: str) -> int | float:
+    if "." in text or "e" in text or "E" in text:
+        return float(text)
+    return int(text)
+
+
+def _readonly(arr: np.ndarray) -> np.ndarray:
+    arr.setflags(write=False)
+    return arr
+
+
+class Decoder:
+    """Decodes nodes of one document; ``max_payload_bytes`` bounds every inflate."""
+
+    def __init__(self, doc: Document, max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES) -> None:
+        self.doc = doc
+        self.text = doc.text
+        self.max_payload_bytes = max_payload_bytes
+
+    def fail(self, message: str, offset: int) -> VrsceneError:
+        return self.doc.error(message, offset)
+
+    def value(self, node: VNode) -> Any:
+        text = self.text
+        if isinstance(node, VNumber):
+            return _number(text[node.start:node.end])
+        if isinstance(node, VString):
+            return String(text[node.start + 1:node.end - 1], text[node.start])
+        if isinstance(node, VName):
+            raw = text[node.start:node.end]
+            plugin, sep, output = raw.partition("::")
+            return OutputRef(plugin, output) if sep else PluginRef(raw)
+        if isinstance(node, VTextList):
+            return self.text_list(node)
+        if isinstance(node, VTuple):
+            return tuple(self.value(i) for i in node.items)
+        return self.call(node)
+
+    def call(self, node: VCall) -> Any:
+        name, args = node.name, node.args
+        if name in ("Color", "AColor", "Vector"):
+            nums = [_number(self.text[a.start:a.end]) for a in args]
+            return {"Color": Color, "AColor": AColor, "Vector": Vector}[name](*nums)
+        if name == "Matrix":
+            return Matrix([self.call(a) for a in args])  # type: ignore[arg-type]
+        if name == "Transform":
+            m, off = args
+            return Transform(self.call(m), np.array([float(self.text[a.start:a.end])  # type: ignore[union-attr]
+                                                      for a in off.args]))  # type: ignore[union-attr]
+        if name == "TransformHex":
+            try:
+                matrix, offset = codecs.decode_transform_hex(payload_text(self.text, node))
+            except codecs.CodecError as exc:
+                raise self.fail(f"bad TransformHex payload: {exc}", node.args[0].start) from None
+            return Transform(matrix, offset)
+        if name in HEX_LAYOUT:
+            return self.hex_list(node)
+        if name == "interpolate":
+            return Interpolated(tuple((_number(self.text[k.items[0].start:k.items[0].end]),  # type: ignore[union-attr]
+                                       self.value(k.items[1])) for k in args))  # type: ignore[union-attr]
+        if name == "ListInt":
+            return _readonly(np.array([int(self.text[a.start:a.end]) for a in args], dtype=np.int32))
+        if name == "ListFloat":
+            return _readonly(np.array([float(self.text[a.start:a.end]) for a in args], dtype=np.float32))
+        if name in ("ListVector", "ListColor"):
+            rows = [[float(self.text[x.start:x.end]) for x in a.args] for a in args]  # type: ignore[union-attr]
+            return _readonly(np.array(rows, dtype=np.float32).reshape(-1, 3))
+        if name == "ListString":
+            return [self.value(a) for a in args]
+        return [self.value(a) for a in args]  # List(...)
+
+    def text_list(self, node: VTextList) -> np.ndarray:
+        body = self.text[node.open_paren + 1:node.end - 1]
+        if node.name in ("ListVector", "ListColor"):
+            body = _TEXT_LIST_STRIP.sub("", body)
+        else:
+            body = body.replace(" ", "").replace("\n", "").replace("\t", "").replace("\r", "")
+        parts = body.split(",") if body else []
+        try:
+            if node.name == "ListInt":
+                arr = np.array(parts, dtype=np.int64)
+                if arr.size and (arr.max() > 2**31 - 1 or arr.min() < -2**31):
+                    raise self.fail("ListInt value outside the 32-bit integer range", node.start)
+                return _readonly(arr.astype(np.int32))
+            arr = np.array(parts, dtype=np.float64).astype(np.float32)
+        except ValueError as exc:  # the fast scanner accepted it, so this is not expected
+            raise self.fail(f"malformed {node.name}: {exc}", node.start) from None
+        return _readonly(arr.reshape(-1, 3) if node.name in ("ListVector", "ListColor") else arr)
+
+    def hex_list(self, node: VCall) -> np.ndarray:
+        dtype, width = HEX_LAYOUT[node.name]
+        payload = payload_text(self.text, node)
+        try:
+            raw = codecs.decode_payload(payload, max_bytes=self.max_payload_bytes)
+        except codecs.CodecError as exc:
+            first = node.args[0]
+            at = first.start + 1 + (exc.offset or 0) if len(node.args) == 1 else first.start
+            raise self.fail(f"bad {node.name} payload: {exc}", at) from None
+        item = 4 * width
+        if len(raw) % item:
+            raise self.fail(f"{node.name} payload holds {len(raw)} bytes, not a multiple of {item}", node.start)
+        arr = np.frombuffer(raw, dtype=dtype).astype(dtype[1:] if dtype[0] == "<" else dtype, copy=False)
+        return arr.reshape(-1, 3) if width == 3 else arr
+
+
+def element_count(doc: Document, node: VNode) -> int | None:
+    """Number of elements of a list value without decoding it (from a payload's header or length).
+
+    Returns None for non-list values. For ``interpolate`` it counts the first key's value.
+    """
+    text = doc.text
+    if isinstance(node, VCall) and node.name == "interpolate" and node.args:
+        key = node.args[0]
+        return element_count(doc, key.items[1]) if isinstance(key, VTuple) else None
+    if isinstance(node, VCall) and node.name in HEX_LAYOUT:
+        width = HEX_LAYOUT[node.name][1]
+        try:
+            return codecs.raw_byte_count(payload_text(text, node)) // (4 * width)
+        except codecs.CodecError:
+            return None
+    if isinstance(node, VTextList):
+        body = text[node.open_paren + 1:node.end - 1]
+        if not body.strip():
+            return 0
+        if node.name in ("ListVector", "ListColor"):
+            return body.count("(")
+        return body.count(",") + 1
+    if isinstance(node, VCall) and node.name.startswith("List"):
+        return len(node.args)
+    return None

@@ -1,0 +1,485 @@
+"""The semantic layer: a :class:`Scene` of :class:`Plugin` objects over one or more documents.
+
+Repeated ``Type name`` blocks (per-frame animation) stay separate in the syntax tree and are merged
+per parameter here: keyframes of ``interpolate`` values accumulate, a later plain value overrides.
+Values are decoded on first access and cached; edits go to the syntax tree so that writing
+re-emits only what changed.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from ..diagnostics import SourceLoc
+from . import codecs
+from .decode import Decoder, element_count
+from .errors import VrsceneError
+from .parser import parse_document
+from .syntax import Block, Document, Include, Param
+from .values import Interpolated
+from .writer import emit_document, format_param
+
+_MISSING = object()
+
+
+@dataclass(frozen=True)
+class ParamEntry:
+    """One occurrence of a parameter: the document and block it sits in."""
+
+    document: Document
+    block: Block
+    param: Param
+
+    @property
+    def loc(self) -> SourceLoc | None:
+        return None if self.param.is_new else self.document.loc(self.param.start)
+
+    @property
+    def value_loc(self) -> SourceLoc | None:
+        node = self.param.value
+        return None if node is None or self.param.new_text is not None else self.document.loc(node.start)
+
+    @property
+    def raw(self) -> str:
+        """The value's exact source text (or the text an edit will write)."""
+        if self.param.new_text is not None:
+            return self.param.new_text[len(self.param.name) + 1:-1]
+        node = self.param.value
+        return self.document.text[node.start:node.end]  # type: ignore[union-attr]
+
+
+class Plugin:
+    """One plugin instance: its type, name and the blocks that define it, in file order."""
+
+    __slots__ = ("type", "name", "scene", "blocks", "_cache")
+
+    def __init__(self, scene: "Scene", type_name: str, name: str | None) -> None:
+        self.type = type_name
+        self.name = name
+        self.scene = scene
+        self.blocks: list[tuple[Document, Block]] = []
+        self._cache: dict[str, Any] = {}
+
+    # -- reading ------------------------------------------------------------------------------
+    def entries(self, param: str | None = None) -> list[ParamEntry]:
+        """Every live occurrence of ``param`` (or of all parameters), in file order."""
+        return [ParamEntry(doc, block, p) for doc, block in self.blocks if not block.deleted
+                for p in block.params if not p.deleted and (param is None or p.name == param)]
+
+    @property
+    def params(self) -> "ParamsView":
+        """Mapping of parameter name to decoded (merged) value; decodes only what is read."""
+        return ParamsView(self)
+
+    def names(self) -> list[str]:
+        """Parameter names in order of first appearance."""
+        return list(dict.fromkeys(e.param.name for e in self.entries()))
+
+    def __contains__(self, param: object) -> bool:
+        return isinstance(param, str) and bool(self.entries(param))
+
+    def __getitem__(self, param: str) -> Any:
+        value = self.get(param, _MISSING)
+        if value is _MISSING:
+            raise KeyError(f"plugin '{self.label}' has no parameter '{param}'")
+        return value
+
+    def get(self, param: str, default: Any = None) -> Any:
+        """The decoded value, merged over repeated blocks; ``default`` when not set in the file."""
+        if param in self._cache:
+            return self._cache[param]
+        entries = self.entries(param)
+        if not entries:
+            return default
+        value = _merge([self.scene._decode(e) for e in entries])
+        self._cache[param] = value
+        return value
+
+    def count(self, param: str) -> int | None:
+        """Element count of a list parameter without decoding its payload (last occurrence)."""
+        entries = self.entries(param)
+        if not entries:
+            return None
+        e = entries[-1]
+        if e.param.value is None or e.param.new_text is not None:
+            value = self.get(param)
+            return len(value) if hasattr(value, "__len__") else None
+        return element_count(e.document, e.param.value)
+
+    def raw(self, param: str) -> str:
+        """Exact source text of the value (last occurrence)."""
+        entries = self.entries(param)
+        if not entries:
+            raise KeyError(f"plugin '{self.label}' has no parameter '{param}'")
+        return entries[-1].raw
+
+    @property
+    def label(self) -> str:
+        return self.name if self.name is not None else self.type
+
+    @property
+    def document(self) -> Document:
+        return self.blocks[0][0]
+
+    @property
+    def path(self) -> str | None:
+        """The file the plugin's first block came from."""
+        return self.blocks[0][0].path
+
+    @property
+    def loc(self) -> SourceLoc:
+        doc, block = self.blocks[0]
+        return doc.loc(block.start) if block.start >= 0 else SourceLoc(doc.path, 0, 0)
+
+    def param_loc(self, param: str) -> SourceLoc | None:
+        entries = self.entries(param)
+        return entries[-1].loc if entries else None
+
+    # -- editing ------------------------------------------------------------------------------
+    def __setitem__(self, param: str, value: Any) -> None:
+        """Set a parameter: the first occurrence is rewritten, later ones removed."""
+        text = format_param(param, value)
+        entries = self.entries(param)
+        if entries:
+            first, rest = entries[0], entries[1:]
+            first.param.new_text = text
+            first.block.dirty = True
+            _set_decoded(first.param, value)
+            for e in rest:
+                e.param.deleted = True
+                e.block.dirty = True
+        else:
+            doc, block = next((d, b) for d, b in self.blocks if not b.deleted)
+            p = Param(-1, -1, param, None, -1, new_text=text)
+            _set_decoded(p, value)
+            block.params.append(p)
+            block.dirty = True
+        self._cache.pop(param, None)
+
+    def __delitem__(self, param: str) -> None:
+        entries = self.entries(param)
+        if not entries:
+            raise KeyError(f"plugin '{self.label}' has no parameter '{param}'")
+        for e in entries:
+            e.param.deleted = True
+            e.block.dirty = True
+        self._cache.pop(param, None)
+
+    def __repr__(self) -> str:
+        return f"<Plugin {self.type} {self.name!r}>"
+
+
+def _set_decoded(p: Param, value: Any) -> None:
+    p.decoded = value
+    p.is_decoded = True
+
+
+def _merge(values: list[Any]) -> Any:
+    """Merge the values of repeated blocks: keyframes accumulate, a plain value overrides."""
+    if len(values) == 1:
+        return values[0]
+    result: Any = None
+    keys: dict[float, Any] = {}
+    for v in values:
+        if isinstance(v, Interpolated):
+            if not isinstance(result, Interpolated):
+                keys = {}
+            keys.update(v.keys)
+            result = Interpolated(tuple(sorted(keys.items(), key=lambda kv: kv[0])))
+        else:
+            result, keys = v, {}
+    return result
+
+
+class ParamsView(Mapping[str, Any]):
+    """Read-only mapping over a plugin's parameters; values decode when read."""
+
+    def __init__(self, plugin: Plugin) -> None:
+        self._plugin = plugin
+
+    def __getitem__(self, key: str) -> Any:
+        return self._plugin[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._plugin.names())
+
+    def __len__(self) -> int:
+        return len(self._plugin.names())
+
+
+@dataclass
+class IncludeInfo:
+    """An ``#include`` line, where it resolved, and whether its file was read."""
+
+    document: Document
+    node: Include
+    resolved: str | None
+    loaded: bool
+    reason: str = ""
+
+    @property
+    def loc(self) -> SourceLoc:
+        return self.document.loc(self.node.start)
+
+
+class Scene:
+    """Plugins of a file and everything it includes, in file order."""
+
+    def __init__(self, max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES) -> None:
+        self.documents: list[Document] = []
+        self.plugins: list[Plugin] = []
+        self.includes: list[IncludeInfo] = []
+        self.errors: list[VrsceneError] = []
+        self.max_payload_bytes = max_payload_bytes
+        self._by_name: dict[str, Plugin] = {}
+        self._unnamed: dict[str, Plugin] = {}
+        self._decoders: dict[int, Decoder] = {}
+
+    @property
+    def root(self) -> Document:
+        return self.documents[0]
+
+    # -- lookup -------------------------------------------------------------------------------
+    def __getitem__(self, name: str) -> Plugin:
+        plugin = self.get(name)
+        if plugin is None:
+            raise KeyError(f"no plugin named '{name}'")
+        return plugin
+
+    def get(self, name: str, default: Plugin | None = None) -> Plugin | None:
+        """The plugin called ``name``; a name-less settings block is found by its type."""
+        p = self._by_name.get(name)
+        if p is None:
+            p = self._unnamed.get(name)
+        return p if p is not None and p.blocks and not all(b.deleted for _, b in p.blocks) else default
+
+    def __contains__(self, name: object) -> bool:
+        return isinstance(name, str) and self.get(name) is not None
+
+    def __iter__(self) -> Iterator[Plugin]:
+        return iter(self.live_plugins())
+
+    def __len__(self) -> int:
+        return len(self.live_plugins())
+
+    def live_plugins(self) -> list[Plugin]:
+        return [p for p in self.plugins if not all(b.deleted for _, b in p.blocks)]
+
+    def of_type(self, *types: str) -> list[Plugin]:
+        """Plugins of the given type(s), in file order."""
+        return [p for p in self.live_plugins() if p.type in types]
+
+    # -- building (used by the loader and the API) --------------------------------------------
+    def _register(self, doc: Document, block: Block, strict: bool) -> None:
+        table = self._by_name if block.name is not None else self._unnamed
+        key = block.name if block.name is not None else block.type
+        plugin = table.get(key)
+        if plugin is not None and plugin.type != block.type:
+            err = doc.error(f"plugin '{key}' is already defined as '{plugin.type}' at {plugin.loc}; "
+                            f"found a '{block.type}' block of the same name", block.start)
+            if strict:
+                raise err
+            self.errors.append(err)
+            plugin = None
+            orphan = Plugin(self, block.type, block.name)
+            orphan.blocks.append((doc, block))
+            self.plugins.append(orphan)
+            return
+        if plugin is None:
+            plugin = Plugin(self, block.type, block.name)
+            table[key] = plugin
+            self.plugins.append(plugin)
+        plugin.blocks.append((doc, block))
+
+    def add(self, type_name: str, name: str | None, params: Mapping[str, Any] | None = None,
+            *, document: Document | None = None) -> Plugin:
+        """Create a plugin, written at the end of ``document`` (the root file by default)."""
+        from .parser import NAME_PATTERN, _IDENT
+        import re
+        if not _IDENT.fullmatch(type_name):
+            raise ValueError(f"invalid plugin type {type_name!r}")
+        if name is not None and not re.fullmatch(NAME_PATTERN, name):
+            raise ValueError(f"invalid plugin name {name!r}: use letters, digits and _@|:.-")
+        if name is not None and name in self:
+            raise ValueError(f"a plugin named '{name}' already exists")
+        doc = document or self.root
+        block = Block(-1, -1, type_name, name, -1, -1, -1, [], new_text="", dirty=True)
+        doc.appended.append(block)
+        self._register(doc, block, strict=True)
+        plugin = self.get(name if name is not None else type_name)
+        assert plugin is not None
+        for key, value in (params or {}).items():
+            plugin[key] = value
+        return plugin
+
+    def remove(self, plugin: Plugin | str) -> None:
+        """Delete a plugin and all its blocks."""
+        p = self[plugin] if isinstance(plugin, str) else plugin
+        for _, block in p.blocks:
+            block.deleted = True
+
+    # -- decoding -----------------------------------------------------------------------------
+    def _decode(self, entry: ParamEntry) -> Any:
+        p = entry.param
+        if not p.is_decoded:
+            dec = self._decoders.get(id(entry.document))
+            if dec is None:
+                dec = self._decoders[id(entry.document)] = Decoder(entry.document, self.max_payload_bytes)
+            p.decoded = dec.value(p.value)  # type: ignore[arg-type]
+            p.is_decoded = True
+        return p.decoded
+
+    def decode_all(self) -> int:
+        """Decode every value of every plugin (validates all payloads); returns how many."""
+        n = 0
+        for plugin in self.live_plugins():
+            for e in plugin.entries():
+                self._decode(e)
+                n += 1
+        return n
+
+
+# ---- loading ------------------------------------------------------------------------------------
+
+def read_text(path: str) -> str:
+    """A file's text, exactly (no newline translation); a clear error for non-UTF-8 bytes."""
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read()
+    except FileNotFoundError:
+        raise VrsceneError("file does not exist", path, 0, 0) from None
+    except IsADirectoryError:
+        raise VrsceneError("is a folder, expected a .vrscene file", path, 0, 0) from None
+    except OSError as exc:
+        raise VrsceneError(f"cannot read: {exc.strerror}", path, 0, 0) from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        col = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise VrsceneError(f"byte 0x{data[exc.start]:02X} is not valid UTF-8: expected a UTF-8 text file",
+                           path, line, col) from None
+
+
+class _Loader:
+    def __init__(self, scene: Scene, root: str, follow: bool, recover: bool) -> None:
+        self.scene = scene
+        self.root = os.path.realpath(root)
+        self.follow = follow
+        self.recover = recover
+        self.loaded: set[str] = set()
+
+    def fail(self, err: VrsceneError) -> None:
+        if not self.recover:
+            raise err
+        self.scene.errors.append(err)
+
+    def add_text(self, text: str, display: str | None, real: str | None, stack: tuple[str, ...]) -> None:
+        try:
+            doc = parse_document(text, display, recover=self.recover)
+        except VrsceneError:
+            raise
+        self.scene.documents.append(doc)
+        self.scene.errors.extend(doc.errors)
+        if real:
+            self.loaded.add(real)
+        for item in doc.items:
+            if isinstance(item, Block):
+                try:
+                    self.scene._register(doc, item, strict=not self.recover)
+                except VrsceneError:
+                    raise
+            elif isinstance(item, Include):
+                self.include(doc, item, display, stack + ((real,) if real else ()))
+
+    def include(self, doc: Document, node: Include, display: str | None, stack: tuple[str, ...]) -> None:
+        info = IncludeInfo(doc, node, None, False)
+        self.scene.includes.append(info)
+        if not self.follow:
+            info.reason = "includes not followed"
+            return
+        base = os.path.dirname(display) if display else os.getcwd()
+        target = os.path.normpath(os.path.join(base, node.path))
+        if not os.path.exists(target) and "\\" in node.path:
+            alt = os.path.normpath(os.path.join(base, node.path.replace("\\", "/")))
+            if os.path.exists(alt):
+                target = alt
+        info.resolved = target
+        real = os.path.realpath(target)
+        if os.path.commonpath([self.root, real]) != self.root:
+            info.reason = "outside the allowed root"
+            self.fail(doc.error(f"include '{node.path}' resolves to '{real}', outside the allowed root "
+                                f"'{self.root}'", node.path_start))
+            return
+        if real in stack:
+            chain = " -> ".join(os.path.basename(s) for s in (*stack, real))
+            info.reason = "include cycle"
+            self.fail(doc.error(f"include cycle: {chain}", node.path_start))
+            return
+        if not os.path.isfile(real):
+            info.reason = "missing"
+            self.fail(doc.error(f"included file '{node.path}' does not exist (looked for '{target}')",
+                                node.path_start))
+            return
+        if real in self.loaded:
+            info.reason = "already included"
+            return
+        try:
+            text = read_text(target)
+        except VrsceneError as err:
+            info.reason = "unreadable"
+            self.fail(doc.error(f"included file '{node.path}': {err.message}", node.path_start))
+            return
+        info.loaded = True
+        self.add_text(text, target, real, stack)
+
+
+def load(path: str | os.PathLike[str], *, follow_includes: bool = True, include_root: str | None = None,
+         recover: bool = False, max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES) -> Scene:
+    """Read a .vrscene file and, by default, the files it includes.
+
+    Includes resolve relative to the including file and must stay below ``include_root`` (the root
+    file's folder by default). Payloads are not decoded until read. With ``recover`` every error is
+    collected in ``Scene.errors`` and every readable block is kept; otherwise the first error raises
+    :class:`VrsceneError`.
+    """
+    display = os.fspath(path)
+    scene = Scene(max_payload_bytes)
+    root = include_root if include_root is not None else (os.path.dirname(os.path.abspath(display)))
+    loader = _Loader(scene, root, follow_includes, recover)
+    text = read_text(display)
+    loader.add_text(text, display, os.path.realpath(display), ())
+    return scene
+
+
+def loads(text: str, *, path: str | None = None, follow_includes: bool = False,
+          include_root: str | None = None, recover: bool = False,
+          max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES) -> Scene:
+    """Parse .vrscene text. ``path`` names it in errors and is where includes resolve from."""
+    scene = Scene(max_payload_bytes)
+    base = os.path.dirname(os.path.abspath(path)) if path else os.getcwd()
+    loader = _Loader(scene, include_root or base, follow_includes, recover)
+    loader.add_text(text, path, os.path.realpath(path) if path else None, ())
+    return scene
+
+
+def dumps(scene: Scene) -> str:
+    """The root file's text with every edit applied; byte-identical when nothing was edited."""
+    return emit_document(scene.root)
+
+
+def dump(scene: Scene, path: str | os.PathLike[str], *, write_includes: bool = False) -> None:
+    """Write the root file to ``path`` atomically. Edited included files are written back to their
+    own paths only with ``write_includes``; otherwise their unsaved edits are an error."""
+    from .._fsutil import atomic_write_text
+    pending = [d for d in scene.documents[1:] if d.modified]
+    if pending and not write_includes:
+        raise ValueError("included files have unsaved edits: " + ", ".join(str(d.path) for d in pending)
+                         + " (pass write_includes=True)")
+    atomic_write_text(path, dumps(scene))
+    for doc in pending:
+        assert doc.path is not None
+        atomic_write_text(doc.path, emit_document(doc))
