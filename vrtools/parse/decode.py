@@ -151,3 +151,11 @@ def element_count(doc: Document, node: VNode) -> int | None:
     if isinstance(node, VCall) and node.name.startswith("List"):
         return len(node.args)
     return None
+
+
+def key_times(doc: Document, node: VNode | None) -> list[float]:
+    """Keyframe times of an ``interpolate`` value, read from the syntax alone (nothing decoded)."""
+    if not (isinstance(node, VCall) and node.name == "interpolate"):
+        return []
+    return [_number(doc.text[k.items[0].start:k.items[0].end]) for k in node.args  # type: ignore[union-attr]
+            if isinstance(k, VTuple)]

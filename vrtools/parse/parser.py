@@ -8,6 +8,7 @@ spans and goes on, so every block that can be read is returned and nothing is dr
 
 from __future__ import annotations
 
+import difflib
 import re
 
 from . import codecs
@@ -173,7 +174,7 @@ class _Reader:
                 block.end = n
                 return
             if p >= n:
-                self.record(_Fail(f"block '{label}' is not closed: expected '}}' before the end of the file",
+                self.record(_Fail(f"block '{label}' opened here is not closed: expected '}}' before the end of the file",
                                   block.start))
                 block.end = n
                 return
@@ -181,7 +182,7 @@ class _Reader:
                 block.close, block.end = p, p + 1
                 return
             if _BLOCK_HEADER.match(text, p) and text[p - 1] in "\n\r" and not _IDENT_EQ.match(text, p):
-                self.record(_Fail(f"block '{label}' is not closed: expected '}}' before the next block", block.start))
+                self.record(_Fail(f"block '{label}' opened here is not closed: expected '}}' before the next block", block.start))
                 block.end = pos
                 return
             try:
@@ -242,7 +243,9 @@ class _Reader:
             return VName(pos, name_end), name_end
         name = m.group()
         if name not in CONSTRUCTORS:
-            raise _Fail(f"unknown value type '{name}': expected one of {', '.join(sorted(CONSTRUCTORS))}", pos)
+            close = difflib.get_close_matches(name, CONSTRUCTORS, n=1)
+            hint = f"; did you mean '{close[0]}'" if close else f": expected one of {', '.join(sorted(CONSTRUCTORS))}"
+            raise _Fail(f"unknown value type '{name}'{hint}", pos)
         fast = _FAST_LISTS.get(name)
         if fast is not None:
             fm = fast.match(text, p)
