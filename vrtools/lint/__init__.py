@@ -1,0 +1,1 @@
+"""vrtools.lint: the .vrscene linter. Not built yet (issue #4)."""

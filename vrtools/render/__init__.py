@@ -1,0 +1,1 @@
+"""vrtools.render: a NumPy + embreex reference path tracer. Not built yet (issue #6)."""
