@@ -65,7 +65,8 @@ def info(scene: str, as_json: bool, no_includes: bool) -> None:
     Geometry totals come from payload headers: no payload is decoded.
     """
     from .parse.info import scene_info
-    summary = scene_info(load(scene, follow_includes=not no_includes))
+    from .schema.overlay import FILE_PARAMS
+    summary = scene_info(load(scene, follow_includes=not no_includes), FILE_PARAMS)
     if as_json:
         click.echo(json.dumps(summary.to_dict(), indent=2))
         return

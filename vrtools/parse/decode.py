@@ -159,3 +159,41 @@ def key_times(doc: Document, node: VNode | None) -> list[float]:
         return []
     return [_number(doc.text[k.items[0].start:k.items[0].end]) for k in node.args  # type: ignore[union-attr]
             if isinstance(k, VTuple)]
+
+
+def value_kind(doc: Document, node: VNode) -> str:
+    """What a value is, from its syntax alone: 'int', 'float', 'string', 'ref', 'outref', 'tuple',
+    or the constructor name ('Color', 'ListIntHex', 'List', 'interpolate', ...)."""
+    if isinstance(node, VNumber):
+        lit = doc.text[node.start:node.end]
+        return "float" if ("." in lit or "e" in lit or "E" in lit) else "int"
+    if isinstance(node, VString):
+        return "string"
+    if isinstance(node, VName):
+        return "outref" if "::" in doc.text[node.start:node.end] else "ref"
+    if isinstance(node, VTuple):
+        return "tuple"
+    return node.name
+
+
+def key_values(node: VNode) -> list[VNode]:
+    """The value nodes behind a parameter: each key's value for ``interpolate``, else the node."""
+    if isinstance(node, VCall) and node.name == "interpolate":
+        return [k.items[1] for k in node.args if isinstance(k, VTuple) and len(k.items) == 2]
+    return [node]
+
+
+def references(doc: Document, node: VNode) -> list[tuple[str, str | None, int]]:
+    """(plugin, output or None, offset) of every reference inside a value, from the syntax alone."""
+    out: list[tuple[str, str | None, int]] = []
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        if isinstance(n, VName):
+            plugin, sep, output = doc.text[n.start:n.end].partition("::")
+            out.append((plugin, output if sep else None, n.start))
+        elif isinstance(n, VCall):
+            stack.extend(reversed(n.args))
+        elif isinstance(n, VTuple):
+            stack.extend(reversed(n.items))
+    return out

@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from collections import Counter
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, Collection
 
 from .decode import key_times
 from .scene import Scene
@@ -19,17 +19,6 @@ _HEADER_PATTERNS = [
     ("host", re.compile(r"(V-Ray/Blender [\d.]+)")),
 ]
 _FRAME_COMMENT = re.compile(r"//\s*Frame at time\s+(-?[\d.]+)")
-#: (plugin type or "*", parameter) pairs that hold input files. The schema issue replaces this
-#: list with the schema's own file-parameter marks.
-ASSET_PARAMS: set[tuple[str, str]] = {
-    ("BitmapBuffer", "file"), ("GeomMeshFile", "file"), ("LightIES", "ies_file"),
-    ("TexPtex", "ptex_file"), ("VRayScene", "filepath"), ("TexOCIO", "config_file"),
-    ("GeomHair", "file"), ("PhxShaderCache", "cache_path"), ("TexOSL", "shader_file"),
-    ("MtlOSL", "shader_file"), ("SettingsIrradianceMap", "file"), ("SettingsLightCache", "file"),
-    ("SettingsPhotonMap", "file"), ("SettingsCaustics", "file"), ("GeomParticleSystem", "file"),
-}
-
-
 @dataclass
 class AssetRef:
     plugin: str
@@ -73,8 +62,12 @@ def header_info(text: str) -> dict[str, str]:
     return found
 
 
-def scene_info(scene: Scene) -> SceneInfo:
-    """Counts, header, includes, geometry totals (from payload headers), assets and frame range."""
+def scene_info(scene: Scene, file_params: Collection[tuple[str, str]] = ()) -> SceneInfo:
+    """Counts, header, includes, geometry totals (from payload headers), assets and frame range.
+
+    ``file_params`` names the (plugin type, parameter) pairs that hold input files; the schema
+    knows them (``vrtools.schema.overlay.FILE_PARAMS``), parse does not.
+    """
     plugins = scene.live_plugins()
     by_type = Counter(p.type for p in plugins)
     vertices = triangles = meshes = 0
@@ -87,7 +80,7 @@ def scene_info(scene: Scene) -> SceneInfo:
             triangles += (p.count("faces") or 0) // 3
         for e in p.entries():
             times.extend(key_times(e.document, e.param.value))
-            if (p.type, e.param.name) in ASSET_PARAMS:
+            if (p.type, e.param.name) in file_params:
                 value = p.get(e.param.name)
                 if isinstance(value, String) and value:
                     assets.append(AssetRef(p.label, e.param.name, str(value), str(e.loc)))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 from ..diagnostics import SourceLoc
 from . import codecs
@@ -23,6 +23,18 @@ from .values import Interpolated
 from .writer import emit_document, format_param
 
 _MISSING = object()
+_SCHEMA_DEFAULT = object()
+DefaultProvider = Callable[[str, str], Any]
+_default_provider: DefaultProvider | None = None
+
+
+def set_default_provider(provider: DefaultProvider | None) -> None:
+    """Install the function that ``Plugin.get`` asks for defaults of parameters a file leaves out.
+
+    ``vrtools`` installs the schema's defaults at import; parse itself knows no schema.
+    """
+    global _default_provider
+    _default_provider = provider
 
 
 @dataclass(frozen=True)
@@ -82,18 +94,27 @@ class Plugin:
         return isinstance(param, str) and bool(self.entries(param))
 
     def __getitem__(self, param: str) -> Any:
-        value = self.get(param, _MISSING)
+        """The value stored in the file (decoded, merged over repeated blocks); KeyError if unset."""
+        value = self._stored(param)
         if value is _MISSING:
             raise KeyError(f"plugin '{self.label}' has no parameter '{param}'")
         return value
 
-    def get(self, param: str, default: Any = None) -> Any:
-        """The decoded value, merged over repeated blocks; ``default`` when not set in the file."""
+    def get(self, param: str, default: Any = _SCHEMA_DEFAULT) -> Any:
+        """The stored value, or else ``default``; without one, the schema's default (None if unknown)."""
+        value = self._stored(param)
+        if value is not _MISSING:
+            return value
+        if default is _SCHEMA_DEFAULT:
+            return _default_provider(self.type, param) if _default_provider is not None else None
+        return default
+
+    def _stored(self, param: str) -> Any:
         if param in self._cache:
             return self._cache[param]
         entries = self.entries(param)
         if not entries:
-            return default
+            return _MISSING
         value = _merge([self.scene._decode(e) for e in entries])
         self._cache[param] = value
         return value

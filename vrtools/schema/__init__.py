@@ -1,1 +1,10 @@
-"""vrtools.schema: V-Ray plugin parameter specs as data, and a checker. Not built yet (issue #3)."""
+"""vrtools.schema: V-Ray plugin parameter specs as data, the type model, and a checker.
+
+``spec("BRDFVRayMtl")`` gives a :class:`PluginSpec`; ``check(scene)`` gives diagnostics.
+"""
+
+from .checker import CODES, check
+from .spec import ParamSpec, PluginSpec, default_for, plugin_names, search, spec, suggest_plugins
+
+__all__ = ["CODES", "ParamSpec", "PluginSpec", "check", "default_for", "plugin_names", "search", "spec",
+           "suggest_plugins"]
