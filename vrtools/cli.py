@@ -34,8 +34,14 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
             return fn(*args, **kwargs)
         except VrsceneError as err:
             _fail_input(str(err))
+        except BrokenPipeError:  # `vrtool ... | head`: stop quietly
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            sys.exit(EXIT_OK)
         except (OSError, ValueError) as err:
             _fail_input(f"vrtool: {err}")
+        except click.ClickException:
+            raise  # usage errors: click prints them and exits 2
         except KeyboardInterrupt:
             click.echo("vrtool: interrupted", err=True)
             sys.exit(130)
@@ -149,6 +155,59 @@ def verify(scenes: tuple[str, ...]) -> None:
                    f"{len(scene.documents)} file(s), {size / 1e6:.2f} MB in {dt:.2f} s")
     if bad:
         sys.exit(EXIT_FINDINGS)
+
+
+@main.command()
+@click.argument("plugin", required=False)
+@click.option("--list", "list_all", is_flag=True, help="List every plugin type vrtools knows.")
+@click.option("--category", help="With --list: only this category (light, brdf, material, settings, ...).")
+@click.option("--search", "word", help="Plugins and parameters whose names contain WORD.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@handle_errors
+def schema(plugin: str | None, list_all: bool, category: str | None, word: str | None, as_json: bool) -> None:
+    """Show PLUGIN's parameters (type, default, enum values, range, unit), like plgparams."""
+    from .schema import describe
+    from .schema.spec import plugin_names, search, spec, suggest_plugins
+    if sum(bool(x) for x in (plugin, list_all, word)) != 1:
+        raise click.UsageError("give one of PLUGIN, --list or --search WORD")
+    if category and not list_all:
+        raise click.UsageError("--category goes with --list")
+    if list_all:
+        specs = [spec(n) for n in plugin_names()]
+        rows = [s for s in specs if s is not None and (not category or s.category.lower() == category.lower())]
+        if category and not rows:
+            cats = sorted({s.category.lower() for s in specs if s is not None})
+            _fail_input(f"vrtool: no plugins in category '{category}'; categories: {', '.join(cats)}")
+        if as_json:
+            click.echo(json.dumps([{"name": s.name, "category": s.category, "current": s.current,
+                                    "deprecated": s.deprecation is not None} for s in rows], indent=2))
+        else:
+            for s in rows:
+                mark = "" if s.current else "  (legacy)"
+                mark += "  (deprecated)" if s.deprecation else ""
+                click.echo(f"{s.name:<36} {s.category}{mark}")
+        return
+    if word:
+        hits = search(word)
+        if as_json:
+            click.echo(json.dumps([{"plugin": p, "param": q} for p, q in hits], indent=2))
+        else:
+            for p, q in hits:
+                click.echo(p if q is None else f"{p}.{q}")
+        if not hits:
+            sys.exit(EXIT_FINDINGS)
+        return
+    assert plugin is not None
+    s = spec(plugin)
+    if s is None:
+        close = suggest_plugins(plugin)
+        hint = f"; closest: {', '.join(close)}" if close else ""
+        _fail_input(f"vrtool: unknown plugin '{plugin}'{hint}")
+    assert s is not None
+    if as_json:
+        click.echo(json.dumps(describe.plugin_dict(s), indent=2))
+    else:
+        click.echo("\n".join(describe.plugin_text(s)))
 
 
 def _same_as_disk(doc: Any) -> bool:

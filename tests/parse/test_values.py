@@ -44,9 +44,9 @@ def test_names_with_namespace_pipe_and_at(scene: vrtools.Scene) -> None:
 
 def test_colors_alpha_last_and_output_refs(scene: vrtools.Scene) -> None:
     tex = scene["checker@tex"]
-    assert tex["color1"] == AColor(1, 0.5, 0.25, 1)
-    assert tex["color1"].a == 1.0 and tex["color1"].b == 0.25
-    assert tex["color2"] == Color(0.1, 0.2, 0.3)
+    assert tex["white_color"] == AColor(1, 0.5, 0.25, 1)
+    assert tex["white_color"].a == 1.0 and tex["white_color"].b == 0.25
+    assert tex["black_color"] == Color(0.1, 0.2, 0.3)
     brdf = scene["lambert1@brdf"]
     assert brdf["diffuse"] == OutputRef("checker@tex", "color")
     assert brdf["bump_tex_float"] == OutputRef("checker@tex", "out_intensity")

@@ -72,4 +72,10 @@ def describe(ptype: str) -> str:
     allowed = ACCEPTED.get(ptype)
     if not allowed:
         return ptype
-    return " or ".join(kind_name(k) for k in sorted(allowed))
+    names = []
+    rest = set(allowed)
+    if _NUM <= rest:
+        names.append("a number")
+        rest -= _NUM
+    names += [kind_name(k) for k in sorted(rest)]
+    return " or ".join(names)
