@@ -41,7 +41,9 @@ class Decoder:
         self.max_payload_bytes = max_payload_bytes
 
     def fail(self, message: str, offset: int) -> VrsceneError:
-        return self.doc.error(message, offset)
+        err = self.doc.error(message, offset)
+        err.kind = "payload"
+        return err
 
     def value(self, node: VNode) -> Any:
         text = self.text

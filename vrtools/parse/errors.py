@@ -13,12 +13,14 @@ class VrsceneError(Exception):
     ``str(err)`` is ``path:line:col: message`` so that editors and CI annotate the right place.
     """
 
-    def __init__(self, message: str, path: str | None = None, line: int = 0, col: int = 0) -> None:
+    def __init__(self, message: str, path: str | None = None, line: int = 0, col: int = 0,
+                 kind: str = "syntax") -> None:
         super().__init__(message)
         self.message = message
         self.path = path
         self.line = line
         self.col = col
+        self.kind = kind  # "syntax", "include" or "payload": lets the linter file it under a rule
 
     @property
     def loc(self) -> SourceLoc:
@@ -28,7 +30,7 @@ class VrsceneError(Exception):
         return f"{self.loc}: {self.message}"
 
     def __reduce__(self):  # keep pickling (multiprocessing) working with the extra fields
-        return (type(self), (self.message, self.path, self.line, self.col))
+        return (type(self), (self.message, self.path, self.line, self.col, self.kind))
 
 
 class LineIndex:

@@ -394,6 +394,7 @@ class _Loader:
         self.loaded: set[str] = set()
 
     def fail(self, err: VrsceneError) -> None:
+        err.kind = "include"
         if not self.recover:
             raise err
         self.scene.errors.append(err)

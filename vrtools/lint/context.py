@@ -1,0 +1,114 @@
+"""What a rule sees: the scene, its options, positions and pointers, and shared cached lookups."""
+
+from __future__ import annotations
+
+import os
+from functools import cached_property
+from typing import Any
+
+from ..diagnostics import Diagnostic, SourceLoc
+from ..parse.scene import Plugin, Scene
+from ..schema import check as schema_check
+from ..schema import spec as schema_spec
+from ..schema.spec import PluginSpec
+from .rule import Finding, Fix
+
+_UNSET = object()
+
+
+class LintContext:
+    """One scene being linted. Rules read through it; nothing here decodes a payload by itself."""
+
+    def __init__(self, scene: Scene, options: dict[str, Any] | None = None) -> None:
+        self.scene = scene
+        self.options: dict[str, Any] = options or {}
+
+    # -- scene lookups ----------------------------------------------------------------------------
+    @property
+    def path(self) -> str | None:
+        """The root file's path."""
+        return self.scene.root.path
+
+    @property
+    def scene_dir(self) -> str:
+        """The folder relative file paths resolve from (the root file's folder)."""
+        return os.path.dirname(os.path.abspath(self.path)) if self.path else os.getcwd()
+
+    def plugins(self, *types: str) -> list[Plugin]:
+        """Live plugins, optionally of the given types, in file order."""
+        return self.scene.of_type(*types) if types else self.scene.live_plugins()
+
+    def first(self, type_name: str) -> Plugin | None:
+        found = self.scene.of_type(type_name)
+        return found[0] if found else None
+
+    def spec(self, plugin: Plugin | str) -> PluginSpec | None:
+        return schema_spec(plugin if isinstance(plugin, str) else plugin.type)
+
+    def value(self, plugin: Plugin, param: str) -> Any:
+        """The value in the file, else the schema default (None when neither is known)."""
+        return plugin.get(param)
+
+    def stored(self, plugin: Plugin, param: str, default: Any = None) -> Any:
+        """The value written in the file, or ``default`` when the file leaves it out."""
+        return plugin.get(param, default)
+
+    def is_set(self, plugin: Plugin, param: str) -> bool:
+        return param in plugin
+
+    @cached_property
+    def schema_diagnostics(self) -> list[Diagnostic]:
+        """The schema checker's findings, computed once for all the VR1xx/VR20x rules."""
+        return schema_check(self.scene)
+
+    @cached_property
+    def referenced_names(self) -> set[str]:
+        """Names of every plugin some parameter refers to (from the syntax; nothing decoded)."""
+        from ..parse.decode import references
+        names: set[str] = set()
+        for p in self.scene.live_plugins():
+            for e in p.entries():
+                if e.param.value is not None:
+                    names.update(n for n, _, _ in references(e.document, e.param.value))
+        return names
+
+    # -- building findings -------------------------------------------------------------------------
+    def loc(self, plugin: Plugin, param: str | None = None) -> SourceLoc:
+        """Where to report: the parameter's value (last occurrence) if set, else the block header."""
+        if param is not None:
+            entries = plugin.entries(param)
+            if entries:
+                loc = entries[-1].value_loc or entries[-1].loc
+                if loc is not None:
+                    return loc
+        return plugin.loc
+
+    @staticmethod
+    def pointer(plugin: Plugin, param: str | None = None) -> str:
+        base = f"{plugin.type}@{plugin.label}"
+        return f"{base}/{param}" if param else base
+
+    def finding(self, message: str, plugin: Plugin | None = None, param: str | None = None, *,
+                loc: SourceLoc | None = None, pointer: str | None = None, fix: Fix | None = None) -> Finding:
+        """A finding at ``plugin``/``param`` (or at an explicit ``loc``)."""
+        if loc is None and plugin is not None:
+            loc = self.loc(plugin, param)
+        if pointer is None and plugin is not None:
+            pointer = self.pointer(plugin, param)
+        return Finding(message, loc, pointer, fix)
+
+    @staticmethod
+    def set_fix(plugin: Plugin, param: str, value: Any, *, safe: bool, description: str | None = None) -> Fix:
+        """A fix that sets one parameter through the lossless writer."""
+        def apply() -> None:
+            plugin[param] = value
+        from ..parse.writer import format_value
+        text = description or f"set {plugin.label}.{param}={format_value(value)}"
+        return Fix(text, apply, safe)
+
+    @staticmethod
+    def delete_fix(plugin: Plugin, param: str, *, safe: bool, description: str | None = None) -> Fix:
+        def apply() -> None:
+            if param in plugin:
+                del plugin[param]
+        return Fix(description or f"remove {plugin.label}.{param}", apply, safe)

@@ -1,0 +1,101 @@
+"""Run the selected rules over a scene: findings -> diagnostics, suppressions, fixes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ..diagnostics import Diagnostic
+from ..parse.scene import Scene, load
+from ..parse.writer import emit_document
+from . import rules as _rules  # noqa: F401  (registers every rule)
+from .config import LintConfig
+from .context import LintContext
+from .rule import RULES, Fix
+from .suppress import Suppression, apply_suppressions, parse_suppressions
+
+UNUSED_SUPPRESSION = "VR901"
+
+
+@dataclass
+class LintResult:
+    """One linted file: its scene (for fixes), the diagnostics kept, and the suppressions seen."""
+
+    path: str
+    scene: Scene
+    diagnostics: list[Diagnostic]
+    suppressions: dict[str, list[Suppression]] = field(default_factory=dict)
+
+
+def sort_key(d: Diagnostic) -> tuple:
+    loc = d.loc
+    return (loc.path or "", loc.line, loc.col, d.code, d.message) if loc else ("", 0, 0, d.code, d.message)
+
+
+def lint_scene(scene: Scene, config: LintConfig | None = None, path: str | None = None) -> LintResult:
+    """Lint a loaded scene. Geometry rules run only when selected; the others decode no payload."""
+    config = config or LintConfig()
+    path = path or scene.root.path or "<string>"
+    rules = config.rules_for(path)
+    ctx = LintContext(scene)
+    diags: list[Diagnostic] = []
+    for r in rules:
+        if r.code == UNUSED_SUPPRESSION:
+            continue
+        ctx.options = config.options_of(r)
+        severity = config.severity_of(r)
+        for f in r.check(ctx):
+            diags.append(Diagnostic(r.code, r.name, severity, f.message, f.loc, f.pointer, f.fix))
+    suppressions = {doc.path or "": parse_suppressions(doc) for doc in scene.documents}
+    kept = apply_suppressions(diags, suppressions)
+    unused = RULES.get(UNUSED_SUPPRESSION)
+    if unused is not None and unused in rules:
+        for sups in suppressions.values():
+            for s in sups:
+                if s.codes:
+                    missing = [c for c in s.codes if not any(u.startswith(c) for u in s.used)]
+                else:
+                    missing = [] if s.used else ["every rule"]
+                if missing:
+                    what = ", ".join(missing)
+                    kept.append(Diagnostic(unused.code, unused.name, config.severity_of(unused),
+                                           f"unused suppression '{s.kind}' for {what}: no finding here",
+                                           s.loc, None, None))
+    return LintResult(path, scene, sorted(kept, key=sort_key), suppressions)
+
+
+def lint_file(path: str, config: LintConfig | None = None) -> LintResult:
+    """Read ``path`` with the recovering reader (every error becomes a finding) and lint it."""
+    scene = load(path, recover=True)
+    return lint_scene(scene, config, path)
+
+
+def lint_text(text: str, config: LintConfig | None = None, path: str = "<string>") -> LintResult:
+    from ..parse.scene import loads
+    scene = loads(text, path=path if path != "<string>" else None, recover=True,
+                  follow_includes=path != "<string>")
+    return lint_scene(scene, config, path)
+
+
+def apply_fixes(result: LintResult, *, unsafe: bool = False) -> list[Fix]:
+    """Apply each fix once (safe ones, and unsafe ones when asked); returns those applied."""
+    applied: list[Fix] = []
+    seen: set[int] = set()
+    for d in result.diagnostics:
+        fix = d.fix
+        if not isinstance(fix, Fix) or id(fix) in seen or (not fix.safe and not unsafe):
+            continue
+        seen.add(id(fix))
+        fix.apply()
+        applied.append(fix)
+    return applied
+
+
+def fixed_documents(scene: Scene) -> dict[str, tuple[str, str]]:
+    """path -> (old text, new text) for every document a fix changed."""
+    out = {}
+    for doc in scene.documents:
+        if doc.modified and doc.path is not None:
+            new = emit_document(doc)
+            if new != doc.text:
+                out[doc.path] = (doc.text, new)
+    return out

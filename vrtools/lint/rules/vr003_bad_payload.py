@@ -1,0 +1,31 @@
+"""VR003 bad-payload: a hex, ZIPB or ZIPC list that does not decode.
+
+Finds payloads whose declared sizes disagree with their zlib stream, truncated or corrupt
+streams, and payload sizes that are not a whole number of elements. This rule decodes every
+payload, so it runs with the geometry rules.
+
+Why: V-Ray refuses the whole file, or drops the mesh, when a payload is damaged (a truncated
+transfer or a bad hand edit).
+
+Example: ``faces=ListIntHex("ZIPC34000000...")`` declaring 52 bytes whose stream inflates to 48.
+Fix: re-export the geometry.
+"""
+
+from __future__ import annotations
+
+from typing import Iterator
+
+from ...diagnostics import Severity
+from ...parse.errors import VrsceneError
+from ..context import LintContext
+from ..rule import Finding, rule
+
+
+@rule("VR003", "bad-payload", Severity.ERROR, "a hex, ZIPB or ZIPC list does not decode", needs_geometry=True)
+def check(ctx: LintContext) -> Iterator[Finding]:
+    for plugin in ctx.plugins():
+        for entry in plugin.entries():
+            try:
+                ctx.scene._decode(entry)
+            except VrsceneError as err:
+                yield ctx.finding(err.message, plugin, entry.param.name, loc=err.loc)
