@@ -210,6 +210,142 @@ def schema(plugin: str | None, list_all: bool, category: str | None, word: str |
         click.echo("\n".join(describe.plugin_text(s)))
 
 
+def _codes(values: tuple[str, ...]) -> list[str]:
+    return [c.strip() for v in values for c in v.split(",") if c.strip()]
+
+
+def _scene_files(paths: tuple[str, ...]) -> list[str]:
+    from pathlib import Path
+    files: list[str] = []
+    for p in paths:
+        path = Path(p)
+        if path.is_dir():
+            files.extend(str(f) for f in sorted(path.rglob("*.vrscene")) if f.is_file())
+        else:
+            files.append(p)
+    return files
+
+
+@main.command()
+@click.argument("paths", nargs=-1, type=click.Path())
+@click.option("--select", multiple=True, help="Rules to run (codes, prefixes like VR3, names, ALL); comma-separated.")
+@click.option("--ignore", multiple=True, help="Rules to skip.")
+@click.option("--extend-select", multiple=True, help="Rules to add to the selection.")
+@click.option("--config", "config_file", type=click.Path(dir_okay=False, exists=True),
+              help="A vrtool.toml or pyproject.toml (default: the nearest one from the current folder).")
+@click.option("--fix", is_flag=True, help="Apply safe fixes in place.")
+@click.option("--unsafe-fixes", is_flag=True, help="With --fix or --diff: also apply fixes that change the render.")
+@click.option("--diff", is_flag=True, help="Show what the fixes would change; write nothing.")
+@click.option("--output-format", type=click.Choice(["text", "json", "sarif", "github"]), default="text",
+              show_default=True)
+@click.option("--statistics", is_flag=True, help="Print counts per rule instead of each finding.")
+@click.option("--list-rules", is_flag=True, help="List every rule and exit.")
+@click.option("--markdown", is_flag=True, help="With --list-rules: the docs/rules.md catalogue.")
+@click.option("--exit-zero", is_flag=True, help="Exit 0 even when there are findings.")
+@click.option("--fail-on", type=click.Choice(["info", "warning", "error"]), default="info", show_default=True,
+              help="Lowest severity that makes the exit code 1.")
+@click.option("-q", "--quiet", is_flag=True, help="No summary line.")
+@handle_errors
+def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...], extend_select: tuple[str, ...],
+         config_file: str | None, fix: bool, unsafe_fixes: bool, diff: bool, output_format: str,
+         statistics: bool, list_rules: bool, markdown: bool, exit_zero: bool, fail_on: str, quiet: bool) -> None:
+    """Lint .vrscene files or folders (default: the current folder).
+
+    Exit codes: 0 clean, 1 findings, 2 usage errors or unreadable input.
+    """
+    import difflib
+    from pathlib import Path
+    from ._fsutil import atomic_write_text
+    from .lint import config as lint_config
+    from .lint import engine, report
+    from .lint.rule import RULES
+    from .parse.errors import VrsceneError as _Err
+
+    if list_rules:
+        if markdown:
+            click.echo(report.rules_markdown(), nl=False)
+        else:
+            for code in sorted(RULES):
+                r = RULES[code]
+                flag = {"safe": "[*]", "unsafe": "[!]"}.get(r.fix or "", "   ")
+                click.echo(f"{r.code}  {flag}  {r.name:<32} {r.severity.value:<8} {r.summary}")
+        return
+    if unsafe_fixes and not (fix or diff):
+        raise click.UsageError("--unsafe-fixes goes with --fix or --diff")
+    try:
+        cfg = (lint_config.load_file(Path(config_file)) if config_file
+               else lint_config.discover(os.getcwd()))
+        if select:
+            cfg.select = _codes(select)
+        cfg.ignore = [*cfg.ignore, *_codes(ignore)]
+        cfg.extend_select = [*cfg.extend_select, *_codes(extend_select)]
+        lint_config.check_selectors([*(cfg.select or []), *cfg.ignore, *cfg.extend_select], "command line")
+    except lint_config.ConfigError as err:
+        _fail_input(f"vrtool: {err}")
+    files = _scene_files(paths or (".",))
+    if not files:
+        click.echo("vrtool: no .vrscene files to lint", err=True)
+        return
+    results: list[engine.LintResult] = []
+    unreadable = 0
+    for f in files:
+        try:
+            results.append(engine.lint_file(f, cfg))
+        except _Err as err:
+            click.echo(str(err), err=True)
+            unreadable += 1
+    # a file included by another linted file is reported as part of that file
+    included = {os.path.realpath(d.path) for r in results for d in r.scene.documents[1:] if d.path}
+    if len(results) > 1:
+        results = [r for r in results if os.path.realpath(r.path) not in included]
+    fixed_count = 0
+    if fix or diff:
+        relinted = []
+        for r in results:
+            applied = engine.apply_fixes(r, unsafe=unsafe_fixes)
+            changes = engine.fixed_documents(r.scene)
+            if diff:
+                for path, (old, new) in changes.items():
+                    click.echo("".join(difflib.unified_diff(old.splitlines(True), new.splitlines(True),
+                                                            f"a/{path}", f"b/{path}")), nl=False)
+                fixed_count += len(applied)
+                relinted.append(r)
+                continue
+            for path, (_, new) in changes.items():
+                atomic_write_text(path, new)
+            fixed_count += len(applied)
+            relinted.append(engine.lint_file(r.path, cfg) if changes else r)
+        results = relinted
+    seen: set[tuple] = set()
+    diags = []
+    for r in results:
+        for d in r.diagnostics:
+            key = (str(d.loc), d.code, d.message)
+            if key not in seen:
+                seen.add(key)
+                diags.append(d)
+    if diff:
+        sys.exit(EXIT_FINDINGS if fixed_count and not exit_zero else EXIT_OK)
+    if statistics:
+        click.echo(report.statistics(diags), nl=False)
+    else:
+        click.echo(report.render(output_format, diags, [r.code for r in cfg.rules_for()]), nl=False)
+    if output_format == "text" and not quiet:
+        safe = sum(1 for d in diags if d.fix is not None and getattr(d.fix, "safe", False))
+        msg = f"Found {len(diags)} finding{'s' if len(diags) != 1 else ''}"
+        if fixed_count:
+            msg += f" ({fixed_count} fixed)"
+        if safe:
+            msg += f"; {safe} fixable with --fix"
+        click.echo(msg + "." if diags or fixed_count else "All checks passed.", err=not diags)
+    if unreadable:
+        sys.exit(EXIT_INPUT)
+    rank = {"info": 0, "warning": 1, "error": 2}
+    failing = [d for d in diags if rank[d.severity.value] >= rank[fail_on]]
+    if failing and not exit_zero:
+        sys.exit(EXIT_FINDINGS)
+
+
 def _same_as_disk(doc: Any) -> bool:
     from .parse.writer import emit_document
     return doc.path is None or emit_document(doc) == read_text(doc.path)

@@ -1,0 +1,117 @@
+"""`vrtool lint`: formats, exit codes, --fix/--diff, folders, --list-rules, docs, pre-commit hook."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+from click.testing import CliRunner
+
+from vrtools.cli import main
+from vrtools.lint.report import rules_markdown
+
+from ..conftest import REPO, VALID
+
+BAD = "RenderView v {\n  fov=\"x\";\n}\nSettingsImageSampler s {\n  dmc_show_samples=0;\n}\n"
+
+
+def run(*args: str, cwd: Path | None = None) -> tuple[int, str, str]:
+    old = os.getcwd()
+    if cwd:
+        os.chdir(cwd)
+    try:
+        r = CliRunner().invoke(main, ["lint", *args])
+    finally:
+        os.chdir(old)
+    return r.exit_code, r.stdout, r.stderr
+
+
+def test_text_output_and_exit_codes(tmp_path: Path) -> None:
+    f = tmp_path / "s.vrscene"
+    f.write_text(BAD)
+    code, out, _ = run("--select", "VR103,VR107", str(f), cwd=tmp_path)
+    assert code == 1
+    assert out.splitlines()[:2] == [
+        f"{f}:2:7: VR103 parameter 'fov' of 'RenderView' is FLOAT: expected a number, found a string",
+        f"{f}:5:3: VR107 parameter 'dmc_show_samples' of 'SettingsImageSampler' is written by older V-Ray "
+        "exporters and ignored by current V-Ray [*]"]
+    assert out.splitlines()[-1] == "Found 2 findings; 1 fixable with --fix."
+    assert run("--select", "VR103", "--exit-zero", str(f), cwd=tmp_path)[0] == 0
+    assert run("--select", "VR107", "--fail-on", "warning", str(f), cwd=tmp_path)[0] == 0
+    clean = tmp_path / "clean.vrscene"
+    clean.write_text("RenderView v {\n  fov=0.8;\n}\n")
+    assert run("--select", "VR1", str(clean), cwd=tmp_path)[0] == 0
+
+
+def test_unreadable_input_and_bad_usage_exit_2(tmp_path: Path) -> None:
+    code, _, err = run(str(tmp_path / "missing.vrscene"), cwd=tmp_path)
+    assert code == 2 and "file does not exist" in err
+    assert run("--select", "NOPE", str(VALID / "crlf.vrscene"), cwd=tmp_path)[0] == 2
+    assert run("--unsafe-fixes", str(VALID / "crlf.vrscene"), cwd=tmp_path)[0] == 2
+
+
+def test_json_sarif_github(tmp_path: Path) -> None:
+    f = tmp_path / "s.vrscene"
+    f.write_text(BAD)
+    _, out, _ = run("--select", "VR103", "--output-format", "json", str(f), cwd=tmp_path)
+    (d,) = json.loads(out)
+    assert (d["code"], d["line"], d["column"], d["pointer"]) == ("VR103", 2, 7, "RenderView@v/fov")
+    _, out, _ = run("--select", "VR103,VR107", "--output-format", "sarif", str(f), cwd=tmp_path)
+    sarif = json.loads(out)
+    assert sarif["version"] == "2.1.0"
+    run0 = sarif["runs"][0]
+    ids = [r["id"] for r in run0["tool"]["driver"]["rules"]]
+    assert ids == ["VR103", "VR107"] and run0["tool"]["driver"]["rules"][0]["help"]["text"].startswith("VR103")
+    res = run0["results"][0]
+    assert res["ruleId"] == "VR103" and res["level"] == "error" and res["ruleIndex"] == 0
+    assert res["locations"][0]["physicalLocation"]["region"] == {"startLine": 2, "startColumn": 7}
+    assert run0["results"][1]["level"] == "note"
+    _, out, _ = run("--select", "VR103", "--output-format", "github", str(f), cwd=tmp_path)
+    assert out.startswith(f"::error file={f},line=2,col=7,title=VR103 wrong-type::parameter 'fov'")
+
+
+def test_fix_diff_and_statistics(tmp_path: Path) -> None:
+    f = tmp_path / "s.vrscene"
+    f.write_text(BAD)
+    code, out, _ = run("--select", "VR107", "--diff", str(f), cwd=tmp_path)
+    assert code == 1 and "-  dmc_show_samples=0;" in out and f.read_text() == BAD
+    code, out, _ = run("--select", "VR107", "--statistics", str(f), cwd=tmp_path)
+    assert out.splitlines()[0].split() == ["1", "VR107", "legacy-parameter", "[*]", "1", "fixable"]
+    code, out, _ = run("--select", "VR107", "--fix", str(f), cwd=tmp_path)
+    assert code == 0 and f.read_text() == BAD.replace("  dmc_show_samples=0;\n", "")
+    assert [p.name for p in tmp_path.iterdir()] == ["s.vrscene"]
+
+
+def test_folder_lints_roots_and_reports_included_files_once(tmp_path: Path) -> None:
+    code, out, _ = run("--select", "VR201", str(VALID / "includes"), cwd=tmp_path)
+    assert code == 0, out  # sub/geometry.vrscene and materials.vrscene are covered by root.vrscene
+
+
+def test_list_rules_and_docs_are_current() -> None:
+    code, out, _ = run("--list-rules")
+    assert code == 0 and re.search(r"^VR107  \[\*\]  legacy-parameter", out, re.M)
+    docs = REPO / "docs" / "rules.md"
+    assert docs.read_text() == rules_markdown(), "docs/rules.md is stale: run vrtool lint --list-rules --markdown > docs/rules.md"
+
+
+def test_pre_commit_hook_entry_runs_on_a_fixture(tmp_path: Path) -> None:
+    hooks = (REPO / ".pre-commit-hooks.yaml").read_text()
+    hook = hooks.split("\n- id: vrtool-lint\n", 1)[1].split("\n- id:", 1)[0]
+    entry = re.search(r"^\s*entry:\s*(.+)$", hook, re.M).group(1).strip()
+    files = re.search(r"^\s*files:\s*(.+)$", hook, re.M).group(1).strip()
+    assert re.search(files, "scene.vrscene") and not re.search(files, "scene.vrmesh")
+    argv = shlex.split(entry)
+    exe = Path(sys.executable).parent / argv[0]
+    bad = tmp_path / "bad.vrscene"
+    bad.write_text(BAD)
+    proc = subprocess.run([str(exe), *argv[1:], "--select", "VR1", str(bad)], capture_output=True, text=True)
+    assert proc.returncode == 1 and "VR103" in proc.stdout
+    good = tmp_path / "good.vrscene"
+    good.write_text("RenderView v {\n  fov=0.8;\n}\n")
+    proc = subprocess.run([str(exe), *argv[1:], "--select", "VR1", str(good)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -1,0 +1,102 @@
+"""Engine: selection, config files, suppressions, fixes, and the no-decode guarantee."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from vrtools.lint import RULES, ConfigError, LintConfig, apply_fixes, lint_file, lint_text
+from vrtools.lint import config as lint_config
+from vrtools.parse.scene import dumps
+
+from ..conftest import VALID
+
+BAD = ("RenderView v {\n  fov=\"x\";\n  colour=1;\n}\n"
+       "SettingsImageSampler s {\n  dmc_show_samples=0;\n}\n")
+
+
+def codes(text: str, cfg: LintConfig) -> list[str]:
+    return [d.code for d in lint_text(text, cfg, "t.vrscene").diagnostics]
+
+
+def test_select_ignore_extend_select_by_code_prefix_and_name() -> None:
+    assert set(codes(BAD, LintConfig(select=["VR10"]))) == {"VR103", "VR102", "VR107"}
+    assert codes(BAD, LintConfig(select=["VR1"], ignore=["VR102", "legacy-parameter"])) == ["VR103"]
+    assert codes(BAD, LintConfig(select=["VR103"], extend_select=["VR107"])) == ["VR103", "VR107"]
+
+
+def test_severity_override_and_options_from_toml(tmp_path: Path) -> None:
+    (tmp_path / "vrtool.toml").write_text('[lint]\nselect = ["VR1"]\nignore = ["VR102"]\n'
+                                          '[lint.severity]\nVR107 = "error"\n')
+    cfg = lint_config.discover(str(tmp_path))
+    diags = lint_text(BAD, cfg, "t.vrscene").diagnostics
+    assert [(d.code, d.severity.value) for d in diags] == [("VR103", "error"), ("VR107", "error")]
+
+
+def test_pyproject_table_and_per_file_ignores(tmp_path: Path) -> None:
+    (tmp_path / "pyproject.toml").write_text(
+        '[tool.vrtool.lint]\nselect = ["VR1"]\n[tool.vrtool.lint.per-file-ignores]\n"legacy/*.vrscene" = ["VR107"]\n')
+    (tmp_path / "legacy").mkdir()
+    for name in ("legacy/a.vrscene", "b.vrscene"):
+        (tmp_path / name).write_text(BAD)
+    cfg = lint_config.discover(str(tmp_path / "legacy"))
+    assert "VR107" not in [d.code for d in lint_file(str(tmp_path / "legacy/a.vrscene"), cfg).diagnostics]
+    assert "VR107" in [d.code for d in lint_file(str(tmp_path / "b.vrscene"), cfg).diagnostics]
+
+
+@pytest.mark.parametrize("toml, message", [
+    ('[lint]\nselekt = ["VR1"]\n', "unknown key 'selekt'"),
+    ('[lint]\nselect = ["VR999"]\n', "unknown rule selector 'VR999'"),
+    ('[lint]\nselect = "VR1"\n', "'select' must be a list of strings"),
+    ('[lint.severity]\nVR101 = "fatal"\n', "severity of 'VR101' is 'fatal'"),
+    ('[lint.options.VR101]\nfoo = 1\n', "rule VR101 has no option 'foo'"),
+    ('[tools]\n', "unknown table 'tools'"),
+    ('[lint\n', "not valid TOML"),
+])
+def test_bad_config_is_a_clear_error(tmp_path: Path, toml: str, message: str) -> None:
+    (tmp_path / "vrtool.toml").write_text(toml)
+    with pytest.raises(ConfigError, match=message):
+        lint_config.discover(str(tmp_path))
+
+
+def test_noqa_on_the_line_and_disable_enable_regions() -> None:
+    text = ("RenderView v {\n  fov=\"x\";  // vrtool: noqa VR103\n  colour=1;\n}\n"
+            "// vrtool: disable VR102\nBRDFVRayMtl m {\n  colr=1;\n}\n// vrtool: enable VR102\n"
+            "BRDFVRayMtl n {\n  colr=1;\n}\n")
+    diags = lint_text(text, LintConfig(select=["VR1", "VR9"]), "t.vrscene").diagnostics
+    assert [(d.code, d.loc.line) for d in diags] == [("VR102", 3), ("VR102", 11)]
+
+
+def test_unused_suppressions_are_reported() -> None:
+    text = ("RenderView v {\n  fov=0.8;  // vrtool: noqa VR103\n}\n"
+            "BRDFVRayMtl m {\n  colr=1;  // vrtool: noqa\n}\n")
+    diags = lint_text(text, LintConfig(select=["VR1", "VR901"]), "t.vrscene").diagnostics
+    assert [(d.code, d.loc.line, d.loc.col) for d in diags] == [("VR901", 2, 13)]
+    assert diags[0].message == "unused suppression 'noqa' for VR103: no finding here"
+
+
+def test_fix_changes_only_the_touched_parameter() -> None:
+    text = "// keep\nSettingsImageSampler s {\n\ttype=1;\n\tdmc_show_samples=0;\n\tdmc_minSubdivs=1;\n}\n"
+    result = lint_text(text, LintConfig(select=["VR107"]), "t.vrscene")
+    assert len(apply_fixes(result)) == 1
+    assert dumps(result.scene) == "// keep\nSettingsImageSampler s {\n\ttype=1;\n\tdmc_minSubdivs=1;\n}\n"
+
+
+def test_non_geometry_rules_decode_no_payload() -> None:
+    non_geometry = [c for c, r in RULES.items() if not r.needs_geometry]
+    assert len(non_geometry) >= 10
+    for name in ("payloads.vrscene", "constructs.vrscene"):
+        result = lint_file(str(VALID / name), LintConfig(select=non_geometry))
+        decoded = [f"{p.label}.{e.param.name}" for p in result.scene.plugins for e in p.entries()
+                   if e.param.is_decoded and e.param.value is not None
+                   and type(e.param.value).__name__ in ("VCall", "VTextList")
+                   and getattr(e.param.value, "name", "").startswith("List")]
+        assert decoded == [], decoded
+
+
+def test_every_rule_is_documented() -> None:
+    for code, r in RULES.items():
+        assert r.doc.startswith(f"{code} {r.name}: "), code
+        for part in ("Why:", "Example:", "Fix:"):
+            assert part in r.doc, (code, part)
