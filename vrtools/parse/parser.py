@@ -80,6 +80,8 @@ class _Reader:
 
     # -- helpers --------------------------------------------------------------------------------
     def skip(self, pos: int) -> int:
+        if pos < self.n and self.text[pos] not in _TRIVIA_START:
+            return pos  # the common case: no whitespace or comment here
         end = _TRIVIA.match(self.text, pos).end()  # type: ignore[union-attr]
         if self.text.startswith("/*", end):
             raise _Fail("unterminated '/*' comment: expected '*/' before the end of the file", end)
@@ -246,6 +248,12 @@ class _Reader:
             close = difflib.get_close_matches(name, CONSTRUCTORS, n=1)
             hint = f"; did you mean '{close[0]}'" if close else f": expected one of {', '.join(sorted(CONSTRUCTORS))}"
             raise _Fail(f"unknown value type '{name}'{hint}", pos)
+        if name in _NUMERIC_ARGS:
+            nm = _NUMBER_ARGS.match(text, p)
+            if nm:  # Color/AColor/Vector of plain numbers: one regex instead of the argument loop
+                spans = [nm.span(i) for i in range(1, 5) if nm.start(i) != -1]
+                call = VCall(pos, nm.end(), name, [VNumber(a, b) for a, b in spans])
+                return self.check_call(call), nm.end()
         fast = _FAST_LISTS.get(name)
         if fast is not None:
             fm = fast.match(text, p)
@@ -341,6 +349,10 @@ class _Reader:
                 raise _Fail(f"bad {call.name} payload: {exc}", first.start) from None
 
 
+_TRIVIA_START = frozenset(" \t\r\n\f\v\ufeff/")
+_NUM_GROUP = r"(" + _NUM_PATTERN + r")"
+_NUMBER_ARGS = re.compile(r"\(\s*" + _NUM_GROUP + r"\s*,\s*" + _NUM_GROUP + r"\s*,\s*" + _NUM_GROUP
+                          + r"(?:\s*,\s*" + _NUM_GROUP + r")?\s*\)")
 _IDENT_EQ = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\s*=")
 _PARAM_SYNC = re.compile(r";|(?=\})|\n(?=[ \t]*[A-Za-z_][A-Za-z0-9_]*[ \t]*=)")
 
