@@ -13,7 +13,7 @@ from typing import Any, Callable
 import click
 
 from . import __version__
-from .parse import VrsceneError, dumps, load
+from .parse import VrsceneError, load
 from .parse.parser import parse_document
 from .parse.scene import read_text
 from .parse.writer import format_document

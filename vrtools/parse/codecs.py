@@ -65,20 +65,37 @@ def raw_byte_count(text: str) -> int:
     return compressed_header(text)[0]
 
 
+_HEX_CHARS = b"0123456789ABCDEFabcdef"
+_B64_CHARS = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/="
+_B41_CHARS = _B41_ALPHABET.encode("ascii")
+
+
+def _alphabet_ok(text: str, start: int, alphabet: bytes) -> bool:
+    """True when every character from ``start`` is in ``alphabet`` (C-speed: bytes.translate)."""
+    body = text[start:] if start else text
+    return body.isascii() and not body.encode("ascii").translate(None, alphabet)
+
+
 def check_syntax(text: str) -> None:
     """Cheap validation of a payload's alphabet and header, without decoding (for load time)."""
     kind = payload_kind(text)
     if kind == "hex":
-        bad = _first_mismatch(_HEX_RE, text, 0)
-        if bad is not None:
+        if not _alphabet_ok(text, 0, _HEX_CHARS):
+            bad = _first_mismatch(_HEX_RE, text, 0) or 0
             raise CodecError(f"invalid character {text[bad]!r} in hex payload", bad)
         if len(text) % 2:
             raise CodecError(f"hex payload has an odd number of digits ({len(text)})", len(text))
         return
     compressed_header(text)
-    pattern = _B64_RE if kind == "ZIPC" else _B41_RE
-    bad = _first_mismatch(pattern, text, _HEADER_LEN)
-    if bad is not None:
+    if kind == "ZIPC":
+        ok = _alphabet_ok(text, _HEADER_LEN, _B64_CHARS) and text.find("=", _HEADER_LEN, len(text) - 2) == -1
+        pattern = _B64_RE
+    else:
+        ok = _alphabet_ok(text, _HEADER_LEN, _B41_CHARS)
+        pattern = _B41_RE
+    if not ok:
+        bad = _first_mismatch(pattern, text, _HEADER_LEN)
+        bad = len(text) - 1 if bad is None else bad
         raise CodecError(f"invalid character {text[bad]!r} in {kind} payload", bad)
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import re
+import warnings
 from typing import Any
 
 import numpy as np
@@ -18,7 +18,6 @@ HEX_LAYOUT: dict[str, tuple[str, int]] = {
     "ListIntHex": ("<i4", 1), "ListFloatHex": ("<f4", 1),
     "ListVectorHex": ("<f4", 3), "ListColorHex": ("<f4", 3),
 }
-_TEXT_LIST_STRIP = re.compile(r"Vector\(|Color\(|\)|\s+")
 
 
 def _number(text: str) -> int | float:
@@ -96,21 +95,24 @@ class Decoder:
 
     def text_list(self, node: VTextList) -> np.ndarray:
         body = self.text[node.open_paren + 1:node.end - 1]
-        if node.name in ("ListVector", "ListColor"):
-            body = _TEXT_LIST_STRIP.sub("", body)
-        else:
-            body = body.replace(" ", "").replace("\n", "").replace("\t", "").replace("\r", "")
-        parts = body.split(",") if body else []
-        try:
-            if node.name == "ListInt":
-                arr = np.array(parts, dtype=np.int64)
-                if arr.size and (arr.max() > 2**31 - 1 or arr.min() < -2**31):
-                    raise self.fail("ListInt value outside the 32-bit integer range", node.start)
-                return _readonly(arr.astype(np.int32))
-            arr = np.array(parts, dtype=np.float64).astype(np.float32)
-        except ValueError as exc:  # the fast scanner accepted it, so this is not expected
-            raise self.fail(f"malformed {node.name}: {exc}", node.start) from None
-        return _readonly(arr.reshape(-1, 3) if node.name in ("ListVector", "ListColor") else arr)
+        vectors = node.name in ("ListVector", "ListColor")
+        if vectors:
+            body = body.replace("Vector(", "").replace("Color(", "").replace(")", "")
+        if not body.strip():
+            arr = np.zeros((0,), dtype=np.int32 if node.name == "ListInt" else np.float32)
+            return _readonly(arr.reshape(0, 3) if vectors else arr)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            try:  # the fast scanner already validated the text: this cannot stop early
+                arr = np.fromstring(body, sep=",", dtype=np.float64)
+            except (ValueError, DeprecationWarning) as exc:
+                raise self.fail(f"malformed {node.name}: {exc}", node.start) from None
+        if node.name == "ListInt":
+            if arr.size and (arr.max() > 2**31 - 1 or arr.min() < -2**31):
+                raise self.fail("ListInt value outside the 32-bit integer range", node.start)
+            return _readonly(arr.astype(np.int32))
+        arr = arr.astype(np.float32)
+        return _readonly(arr.reshape(-1, 3) if vectors else arr)
 
     def hex_list(self, node: VCall) -> np.ndarray:
         dtype, width = HEX_LAYOUT[node.name]

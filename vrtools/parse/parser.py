@@ -13,7 +13,7 @@ import re
 
 from . import codecs
 from .errors import VrsceneError
-from .syntax import (Block, Broken, Document, Include, Item, Param, Trivia, VCall, VName, VNode,
+from .syntax import (Block, Broken, Document, Include, Param, Trivia, VCall, VName, VNode,
                      VNumber, VString, VTextList, VTuple)
 
 _TRIVIA = re.compile(r"(?:[ \t\r\n\f\v\ufeff]+|//[^\n]*|/\*(?:[^*]|\*(?!/))*\*/)*")

@@ -13,7 +13,7 @@ import numpy as np
 
 from . import codecs
 from .syntax import Block, Document, Include, Param, Trivia, VCall, VName, VNode, VNumber, VString, VTextList, VTuple
-from .values import (AColor, Color, Interpolated, Matrix, OutputRef, PluginRef, String, Transform,
+from .values import (AColor, Color, Interpolated, Matrix, OutputRef, PluginRef, Transform,
                      TypedList, Vector)
 
 #: Lists with more elements than this are written as ZIPC payloads.
