@@ -63,7 +63,7 @@ import numpy as np  # noqa: E402
 import vrtools  # noqa: E402
 from vrtools import Interpolated, PluginRef, Transform, TypedList  # noqa: E402
 
-DEFAULT_CORPUS = "/work/shared/corpus/vrscene"
+DEFAULT_CORPUS = os.path.normpath(os.path.join(ROOT, "..", "shared", "corpus", "vrscene"))
 DEFAULT_DATA = os.path.join(HERE, "_data")
 MB = 1e6
 GEN_VERSION = 1  # bump when the generator changes, so a stale cache is not reused

@@ -65,11 +65,12 @@ class LintConfig:
                     chosen = [r for r in chosen if not any(matches(c, r) for c in codes)]
         return sorted(chosen, key=lambda r: r.code)
 
-    def severity_of(self, r: Rule) -> Severity:
+    def severity_of(self, r: Rule, finding_severity: Severity | None = None) -> Severity:
+        """The configured severity of a rule, else the finding's own, else the rule's default."""
         for key in (r.code, r.name):
             if key in self.severity:
                 return self.severity[key]
-        return r.severity
+        return finding_severity or r.severity
 
     def options_of(self, r: Rule) -> dict[str, Any]:
         merged = dict(r.options)

@@ -6,7 +6,7 @@ import os
 from functools import cached_property
 from typing import Any
 
-from ..diagnostics import Diagnostic, SourceLoc
+from ..diagnostics import Diagnostic, Severity, SourceLoc
 from ..parse.scene import Plugin, Scene
 from ..schema import check as schema_check
 from ..schema import spec as schema_spec
@@ -89,13 +89,14 @@ class LintContext:
         return f"{base}/{param}" if param else base
 
     def finding(self, message: str, plugin: Plugin | None = None, param: str | None = None, *,
-                loc: SourceLoc | None = None, pointer: str | None = None, fix: Fix | None = None) -> Finding:
+                loc: SourceLoc | None = None, pointer: str | None = None, fix: Fix | None = None,
+                severity: Severity | None = None) -> Finding:
         """A finding at ``plugin``/``param`` (or at an explicit ``loc``)."""
         if loc is None and plugin is not None:
             loc = self.loc(plugin, param)
         if pointer is None and plugin is not None:
             pointer = self.pointer(plugin, param)
-        return Finding(message, loc, pointer, fix)
+        return Finding(message, loc, pointer, fix, severity)
 
     @staticmethod
     def set_fix(plugin: Plugin, param: str, value: Any, *, safe: bool, description: str | None = None) -> Fix:

@@ -42,9 +42,9 @@ def lint_scene(scene: Scene, config: LintConfig | None = None, path: str | None 
         if r.code == UNUSED_SUPPRESSION:
             continue
         ctx.options = config.options_of(r)
-        severity = config.severity_of(r)
         for f in r.check(ctx):
-            diags.append(Diagnostic(r.code, r.name, severity, f.message, f.loc, f.pointer, f.fix))
+            diags.append(Diagnostic(r.code, r.name, config.severity_of(r, f.severity), f.message, f.loc,
+                                    f.pointer, f.fix))
     suppressions = {doc.path or "": parse_suppressions(doc) for doc in scene.documents}
     kept = apply_suppressions(diags, suppressions)
     unused = RULES.get(UNUSED_SUPPRESSION)

@@ -21,8 +21,8 @@ if TYPE_CHECKING:  # pragma: no cover
 class Fix:
     """An edit made through the lossless scene API (so only the touched parameters change).
 
-    ``safe`` fixes keep the render's meaning (e.g. remove a parameter V-Ray ignores); unsafe ones
-    change the look or the cost of the render and run only with ``--unsafe-fixes``.
+    ``safe`` fixes keep the rendered image (remove a parameter V-Ray ignores, turn on Embree);
+    unsafe ones change the image or make the render costlier, and run only with ``--unsafe-fixes``.
     """
 
     description: str
@@ -38,6 +38,7 @@ class Finding:
     loc: SourceLoc | None
     pointer: str | None = None
     fix: Fix | None = None
+    severity: Severity | None = None   # overrides the rule's default for this finding
 
 
 CheckFn = Callable[["LintContext"], Iterable[Finding]]

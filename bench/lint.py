@@ -1,0 +1,100 @@
+"""Lint speed against parse speed, measured in the same run.
+
+    .venv/bin/python bench/lint.py [--size-mb 200] [--repeat 3] [--markdown]
+
+For the corpus and the generated scene of bench/parse.py (created on first use in bench/_data/):
+lazy parse time (the anchor: ``load(recover=True)`` as the linter reads), lint time with only
+the rules that need no geometry (target: within 1.5x of the anchor), and lint time with every rule
+(which decodes all geometry; no target, shown against the parse+decode time).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from typing import Callable
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+import parse as parse_bench  # noqa: E402  (bench/parse.py: the generator and corpus finder)
+
+from vrtools.lint import RULES, LintConfig, lint_scene  # noqa: E402
+from vrtools.parse import load  # noqa: E402
+
+TARGET = 1.5
+
+
+def best(n: int, fn: Callable[[], object]) -> float:
+    times = []
+    for _ in range(n):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def measure(name: str, paths: list[str], repeat: int) -> list[list[str]]:
+    size = sum(os.path.getsize(p) for p in paths)
+    non_geo = LintConfig(select=[c for c, r in RULES.items() if not r.needs_geometry])
+    every = LintConfig(select=["ALL"])
+
+    def parse_only() -> None:
+        for p in paths:
+            load(p, recover=True)
+
+    def parse_decode() -> None:
+        for p in paths:
+            load(p, recover=True).decode_all()
+
+    def lint_with(cfg: LintConfig) -> Callable[[], None]:
+        def run() -> None:
+            for p in paths:
+                lint_scene(load(p, recover=True), cfg, p)
+        return run
+
+    t_parse = best(repeat, parse_only)
+    t_decode = best(repeat, parse_decode)
+    t_lint = best(repeat, lint_with(non_geo))
+    t_all = best(repeat, lint_with(every))
+    ratio = t_lint / t_parse
+    mb = size / 1e6
+    return [
+        [name, "lazy parse (anchor)", f"{t_parse:.3f}", f"{mb / t_parse:.1f}", "", "", ""],
+        [name, "lint, rules without geometry", f"{t_lint:.3f}", f"{mb / t_lint:.1f}", f"{ratio:.2f}x parse",
+         f"<= {TARGET}x", "PASS" if ratio <= TARGET else "FAIL"],
+        [name, "parse + decode all (anchor)", f"{t_decode:.3f}", f"{mb / t_decode:.1f}", "", "", ""],
+        [name, "lint, every rule", f"{t_all:.3f}", f"{mb / t_all:.1f}", f"{t_all / t_decode:.2f}x parse+decode",
+         "", ""],
+    ]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size-mb", type=float, default=200.0)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--markdown", action="store_true")
+    args = ap.parse_args(argv)
+    rows = []
+    corpus = parse_bench.corpus_files(parse_bench.DEFAULT_CORPUS)
+    if corpus:
+        rows += measure(f"corpus ({len(corpus)} files)", corpus, max(args.repeat, 5))
+    gen = parse_bench.ensure_synthetic(parse_bench.DEFAULT_DATA, args.size_mb, log=lambda m: print(m, file=sys.stderr))
+    rows += measure(f"generated {args.size_mb:g} MB", [gen], args.repeat)
+    head = ["data set", "measurement", "seconds", "MB/s", "vs anchor", "target", "result"]
+    if args.markdown:
+        print("| " + " | ".join(head) + " |")
+        print("|" + "---|" * len(head))
+        for r in rows:
+            print("| " + " | ".join(r) + " |")
+    else:
+        widths = [max(len(x) for x in col) for col in zip(head, *rows)]
+        for r in [head, *rows]:
+            print("  ".join(x.ljust(w) for x, w in zip(r, widths)).rstrip())
+    return 0 if all(r[6] != "FAIL" for r in rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
