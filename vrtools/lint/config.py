@@ -51,13 +51,19 @@ class LintConfig:
     options: dict[str, dict[str, Any]] = field(default_factory=dict)
     root: str = "."          # per-file-ignores globs are relative to this folder
     source: str | None = None
+    _cache_key: tuple = field(default=(), repr=False, compare=False)
+    _selected: list[Rule] = field(default_factory=list, repr=False, compare=False)
 
     def rules_for(self, path: str | None = None) -> list[Rule]:
         """The rules that run on ``path``: selection, then ignores and per-file ignores."""
         select = self.select if self.select is not None else ["ALL"]
-        chosen = [r for r in RULES.values()
-                  if any(matches(s, r) for s in [*select, *self.extend_select])
-                  and not any(matches(s, r) for s in self.ignore)]
+        key = (tuple(select), tuple(self.extend_select), tuple(self.ignore), len(RULES))
+        if self._cache_key != key:  # the selection is the same for every file: compute it once
+            self._cache_key = key
+            self._selected = [r for r in RULES.values()
+                              if any(matches(s, r) for s in [*select, *self.extend_select])
+                              and not any(matches(s, r) for s in self.ignore)]
+        chosen = list(self._selected)
         if path is not None and self.per_file_ignores:
             rel = os.path.relpath(os.path.abspath(path), os.path.abspath(self.root)).replace(os.sep, "/")
             for pattern, codes in self.per_file_ignores.items():

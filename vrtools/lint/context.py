@@ -62,15 +62,25 @@ class LintContext:
         return schema_check(self.scene)
 
     @cached_property
-    def referenced_names(self) -> set[str]:
-        """Names of every plugin some parameter refers to (from the syntax; nothing decoded)."""
+    def _outgoing(self) -> dict[int, set[str]]:
         from ..parse.decode import references
-        names: set[str] = set()
+        out: dict[int, set[str]] = {}
         for p in self.scene.live_plugins():
+            names: set[str] = set()
             for e in p.entries():
                 if e.param.value is not None:
                     names.update(n for n, _, _ in references(e.document, e.param.value))
-        return names
+            out[id(p)] = names
+        return out
+
+    def outgoing(self, plugin: Plugin) -> set[str]:
+        """Names the plugin's parameters refer to (from the syntax; nothing decoded; cached)."""
+        return self._outgoing.get(id(plugin), set())
+
+    @cached_property
+    def referenced_names(self) -> set[str]:
+        """Names of every plugin some parameter refers to (from the syntax; nothing decoded)."""
+        return set().union(*self._outgoing.values()) if self._outgoing else set()
 
     # -- building findings -------------------------------------------------------------------------
     def loc(self, plugin: Plugin, param: str | None = None) -> SourceLoc:

@@ -30,6 +30,8 @@ class Suppression:
 def parse_suppressions(doc: Document) -> list[Suppression]:
     """Every noqa line and disable/enable region of one document."""
     found: list[Suppression] = []
+    if not doc.has_directives:  # the parser saw no comment holding "vrtool:"
+        return found
     open_regions: list[Suppression] = []
     last_line = doc.text.count("\n") + 1
     for m in _DIRECTIVE.finditer(doc.text):

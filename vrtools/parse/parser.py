@@ -83,6 +83,9 @@ class _Reader:
         if pos < self.n and self.text[pos] not in _TRIVIA_START:
             return pos  # the common case: no whitespace or comment here
         end = _TRIVIA.match(self.text, pos).end()  # type: ignore[union-attr]
+        if not self.doc.has_directives and self.text.find("/", pos, end) != -1 \
+                and self.text.find("vrtool:", pos, end) != -1:
+            self.doc.has_directives = True  # a suppression comment: lint reads them, others need not
         if self.text.startswith("/*", end):
             raise _Fail("unterminated '/*' comment: expected '*/' before the end of the file", end)
         return end

@@ -37,7 +37,7 @@ def set_default_provider(provider: DefaultProvider | None) -> None:
     _default_provider = provider
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ParamEntry:
     """One occurrence of a parameter: the document and block it sits in."""
 

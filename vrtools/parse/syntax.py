@@ -145,6 +145,7 @@ class Document:
         self.errors = errors
         self.lines = LineIndex(text)
         self.appended: list[Block] = []   # blocks created through the API, written at the end
+        self.has_directives = False       # a comment holds "vrtool:" (set by the parser)
 
     def loc(self, offset: int) -> SourceLoc:
         line, col = self.lines.line_col(offset)

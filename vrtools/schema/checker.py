@@ -51,7 +51,32 @@ def pointer(plugin: Plugin, param: str | None = None) -> str:
     return f"{base}/{param}" if param else base
 
 
-def _diag(code: Code, message: str, loc: SourceLoc | None, ptr: str) -> Diagnostic:
+class _LazyLoc:
+    """A position computed only if a diagnostic is emitted (line numbers cost a scan of the text)."""
+
+    __slots__ = ("entry", "offset")
+
+    def __init__(self, entry: ParamEntry, offset: int) -> None:
+        self.entry, self.offset = entry, offset
+
+    def resolve(self) -> SourceLoc:
+        return self.entry.document.loc(self.offset)
+
+
+class _LazyPointer:
+    """A pointer string built only if a diagnostic is emitted."""
+
+    __slots__ = ("plugin", "param")
+
+    def __init__(self, plugin: Plugin, param: str) -> None:
+        self.plugin, self.param = plugin, param
+
+
+def _diag(code: Code, message: str, loc: "SourceLoc | _LazyLoc | None", ptr: "str | _LazyPointer") -> Diagnostic:
+    if isinstance(loc, _LazyLoc):
+        loc = loc.resolve()
+    if isinstance(ptr, _LazyPointer):
+        ptr = pointer(ptr.plugin, ptr.param)
     return Diagnostic(code.code, code.name, code.severity, message, loc, ptr)
 
 
@@ -78,10 +103,10 @@ def _check_value(plugin: Plugin, entry: ParamEntry, ps: ParamSpec) -> Iterator[D
     node = entry.param.value
     if node is None:
         return
-    name, ptr = ps.name, pointer(plugin, ps.name)
+    name, ptr = ps.name, _LazyPointer(plugin, ps.name)
     for value_node in key_values(node):
         kind = value_kind(entry.document, value_node)
-        loc = entry.document.loc(value_node.start)
+        loc = _LazyLoc(entry, value_node.start)
         if not types.accepts(ps.type, kind):
             yield _diag(WRONG_TYPE, f"parameter '{name}' of '{plugin.type}' is {ps.type}: expected "
                         f"{types.describe(ps.type)}, found {types.kind_name(kind)}", loc, ptr)
@@ -128,10 +153,10 @@ def _check_refs(scene: Scene, plugin: Plugin, entry: ParamEntry, ps: ParamSpec |
     node = entry.param.value
     if node is None:
         return
-    ptr = pointer(plugin, entry.param.name)
+    ptr = _LazyPointer(plugin, entry.param.name)
     rule = accepts_for(plugin.type, ps) if ps is not None else None
     for target_name, output, offset in references(entry.document, node):
-        loc = entry.document.loc(offset)
+        loc = _LazyLoc(entry, offset)
         target = scene.get(target_name)
         if target is None:
             close = difflib.get_close_matches(target_name, names, n=1, cutoff=0.75)

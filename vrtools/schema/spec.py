@@ -144,10 +144,15 @@ def plugin_names() -> list[str]:
 
 def suggest_plugins(name: str, n: int = 3) -> list[str]:
     """Closest known plugin type names (case-insensitive), for unknown-name messages."""
+    return list(_suggest_plugins(name, n))
+
+
+@lru_cache(maxsize=1024)
+def _suggest_plugins(name: str, n: int) -> tuple[str, ...]:
     names = plugin_names()
     lower = {k.lower(): k for k in names}
     hits = difflib.get_close_matches(name.lower(), list(lower), n=n, cutoff=0.5)
-    return [lower[h] for h in hits]
+    return tuple(lower[h] for h in hits)
 
 
 def search(word: str) -> list[tuple[str, str | None]]:

@@ -31,7 +31,6 @@ from __future__ import annotations
 from typing import Iterator
 
 from ...diagnostics import Severity
-from ...parse.decode import references
 from ...parse.scene import Plugin
 from ...schema.overlay import GEOMETRY_SOURCES
 from ..context import LintContext
@@ -52,16 +51,6 @@ def kind(ctx: LintContext, plugin: Plugin) -> str | None:
         return "geometry source"
     spec = ctx.spec(plugin)
     return INPUT_CATEGORIES.get(spec.category) if spec is not None else None
-
-
-def referenced(plugin: Plugin) -> set[str]:
-    """Names the plugin's parameters refer to (from the syntax; nothing is decoded)."""
-    names: set[str] = set()
-    for e in plugin.entries():
-        if e.param.value is not None:
-            names.update(n for n, _, _ in references(e.document, e.param.value))
-    names.discard(plugin.label)
-    return names
 
 
 def _remove(ctx: LintContext, plugin: Plugin) -> Fix:
@@ -86,7 +75,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
         if id(p) in reached:
             continue
         reached.add(id(p))
-        refs[id(p)] = referenced(p)
+        refs[id(p)] = ctx.outgoing(p) - {p.label}
         for name in refs[id(p)]:
             target = ctx.scene.get(name)
             if target is not None and id(target) not in reached:
@@ -97,7 +86,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
         return
     users: dict[str, list[str]] = {}
     for p in orphans:
-        for name in referenced(p):
+        for name in ctx.outgoing(p) - {p.label}:
             users.setdefault(name, []).append(p.label)
     for p in orphans:
         who = users.get(p.label, [])
