@@ -182,13 +182,16 @@ def value_kind(doc: Document, node: VNode) -> str:
 
 def key_values(node: VNode) -> list[VNode]:
     """The value nodes behind a parameter: each key's value for ``interpolate``, else the node."""
-    if isinstance(node, VCall) and node.name == "interpolate":
+    if type(node) is VCall and node.name == "interpolate":  # type: ignore[union-attr]
         return [k.items[1] for k in node.args if isinstance(k, VTuple) and len(k.items) == 2]
     return [node]
 
 
 def references(doc: Document, node: VNode) -> list[tuple[str, str | None, int]]:
     """(plugin, output or None, offset) of every reference inside a value, from the syntax alone."""
+    kind = type(node)
+    if kind is VNumber or kind is VString or kind is VTextList or (kind is VCall and node.name in HEX_LAYOUT):
+        return []  # the common leaves: no reference possible
     out: list[tuple[str, str | None, int]] = []
     stack = [node]
     while stack:
