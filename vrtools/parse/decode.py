@@ -63,7 +63,7 @@ class Decoder:
     def call(self, node: VCall) -> Any:
         name, args = node.name, node.args
         if name in ("Color", "AColor", "Vector"):
-            nums = [_number(self.text[a.start:a.end]) for a in args]
+            nums = [float(self.text[a.start:a.end]) for a in args]  # text -> float: 9...9 is inf, not an error
             return {"Color": Color, "AColor": AColor, "Vector": Vector}[name](*nums)
         if name == "Matrix":
             return Matrix([self.call(a) for a in args])  # type: ignore[arg-type]
@@ -83,7 +83,11 @@ class Decoder:
             return Interpolated(tuple((_number(self.text[k.items[0].start:k.items[0].end]),  # type: ignore[union-attr]
                                        self.value(k.items[1])) for k in args))  # type: ignore[union-attr]
         if name == "ListInt":
-            return _readonly(np.array([int(self.text[a.start:a.end]) for a in args], dtype=np.int32))
+            ints = [int(self.text[a.start:a.end]) for a in args]
+            bad = next((i for i, v in enumerate(ints) if not -2**31 <= v < 2**31), None)
+            if bad is not None:
+                raise self.fail("ListInt value outside the 32-bit integer range", args[bad].start)
+            return _readonly(np.array(ints, dtype=np.int32))
         if name == "ListFloat":
             return _readonly(np.array([float(self.text[a.start:a.end]) for a in args], dtype=np.float32))
         if name in ("ListVector", "ListColor"):

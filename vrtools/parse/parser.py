@@ -20,7 +20,7 @@ _TRIVIA = re.compile(r"(?:[ \t\r\n\f\v\ufeff]+|//[^\n]*|/\*(?:[^*]|\*(?!/))*\*/)
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 NAME_PATTERN = r"[A-Za-z0-9_@|:.\-$#\[\]<>!?&%~^+]+"
 _NAME = re.compile(NAME_PATTERN)
-_NUM_PATTERN = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_NUM_PATTERN = r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"  # one way to match: no backtracking blow-up
 _NUMBER = re.compile(_NUM_PATTERN + r"(?![A-Za-z0-9_@|:.\-$#\[\]<>!?&%~^+])")
 _INCLUDE = re.compile(r'#include[ \t]+"([^"\n]*)"')
 _BLOCK_HEADER = re.compile(
@@ -35,6 +35,8 @@ _FAST_LISTS = {
     "ListVector": re.compile(r"\(\s*(?:Vector" + _TRIPLE + r"\s*(?:,\s*Vector" + _TRIPLE + r"\s*)*)?\)"),
     "ListColor": re.compile(r"\(\s*(?:Color" + _TRIPLE + r"\s*(?:,\s*Color" + _TRIPLE + r"\s*)*)?\)"),
 }
+#: Deepest nesting of List(...), (...) and interpolate(...) accepted (real files nest 4 or 5 deep).
+MAX_DEPTH = 100
 # Value constructors: name -> (min args, max args or None); checked at load.
 CONSTRUCTORS: dict[str, tuple[int, int | None]] = {
     "Color": (3, 3), "AColor": (4, 4), "Vector": (3, 3), "Matrix": (3, 3), "Transform": (2, 2),
@@ -77,6 +79,7 @@ class _Reader:
         self.recover = recover
         self.errors: list[VrsceneError] = []
         self.doc = Document(text, path, [], self.errors)
+        self.depth = 0
 
     # -- helpers --------------------------------------------------------------------------------
     def skip(self, pos: int) -> int:
@@ -266,6 +269,15 @@ class _Reader:
         return self.check_call(VCall(pos, end, name, args)), end
 
     def arguments(self, pos: int, name: str) -> tuple[list[VNode], int]:
+        self.depth += 1
+        try:
+            return self._arguments(pos, name)
+        finally:
+            self.depth -= 1
+
+    def _arguments(self, pos: int, name: str) -> tuple[list[VNode], int]:
+        if self.depth > MAX_DEPTH:
+            raise _Fail(f"values nested deeper than {MAX_DEPTH} levels: expected a flatter value", pos)
         text = self.text
         args: list[VNode] = []
         p = self.skip(pos + 1)
@@ -321,6 +333,8 @@ class _Reader:
             for a in args:
                 if not isinstance(a, VNumber):
                     raise _Fail(f"{name}(...) takes numbers, found {_describe(self.text, a.start)}", a.start)
+                if name == "ListInt" and not _INT.fullmatch(self.text, a.start, a.end):
+                    raise _Fail(f"ListInt(...) takes integers, found {_describe(self.text, a.start)}", a.start)
         elif name in ("ListVector", "ListColor"):
             item = name[4:]
             for a in args:
@@ -356,6 +370,7 @@ _TRIVIA_START = frozenset(" \t\r\n\f\v\ufeff/")
 _NUM_GROUP = r"(" + _NUM_PATTERN + r")"
 _NUMBER_ARGS = re.compile(r"\(\s*" + _NUM_GROUP + r"\s*,\s*" + _NUM_GROUP + r"\s*,\s*" + _NUM_GROUP
                           + r"(?:\s*,\s*" + _NUM_GROUP + r")?\s*\)")
+_INT = re.compile(r"[-+]?\d+")
 _IDENT_EQ = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\s*=")
 _PARAM_SYNC = re.compile(r";|(?=\})|\n(?=[ \t]*[A-Za-z_][A-Za-z0-9_]*[ \t]*=)")
 

@@ -13,6 +13,8 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, Callable
 
+import numpy as np
+
 from ..diagnostics import SourceLoc
 from . import codecs
 from .decode import Decoder, element_count
@@ -318,12 +320,12 @@ class Scene:
     def add(self, type_name: str, name: str | None, params: Mapping[str, Any] | None = None,
             *, document: Document | None = None) -> Plugin:
         """Create a plugin, written at the end of ``document`` (the root file by default)."""
-        from .parser import NAME_PATTERN, _IDENT
-        import re
+        from .parser import _IDENT
         if not _IDENT.fullmatch(type_name):
             raise ValueError(f"invalid plugin type {type_name!r}")
-        if name is not None and not re.fullmatch(NAME_PATTERN, name):
-            raise ValueError(f"invalid plugin name {name!r}: use letters, digits and _@|:.-")
+        if name is not None:
+            from .writer import check_reference_name
+            check_reference_name(name)
         if name is not None and name in self:
             raise ValueError(f"a plugin named '{name}' already exists")
         doc = document or self.root
@@ -349,7 +351,8 @@ class Scene:
             dec = self._decoders.get(id(entry.document))
             if dec is None:
                 dec = self._decoders[id(entry.document)] = Decoder(entry.document, self.max_payload_bytes)
-            p.decoded = dec.value(p.value)  # type: ignore[arg-type]
+            with np.errstate(over="ignore"):  # 1e999 reads as inf, as in V-Ray; lint reports it
+                p.decoded = dec.value(p.value)  # type: ignore[arg-type]
             p.is_decoded = True
         return p.decoded
 

@@ -14,7 +14,8 @@ import numpy as np
 
 
 def _floats(values: Sequence[float], n: int, what: str, dtype: Any = np.float32) -> np.ndarray:
-    arr = np.array(values, dtype=dtype).reshape(-1)
+    with np.errstate(over="ignore"):  # 1e999 in a file is inf, as V-Ray reads it (lint flags it)
+        arr = np.array(values, dtype=dtype).reshape(-1)
     if arr.shape != (n,):
         raise ValueError(f"{what} takes {n} numbers, got {arr.size}")
     arr.setflags(write=False)

@@ -116,13 +116,15 @@ def format_value(value: Any) -> str:
     if isinstance(value, Matrix):
         return _matrix(value)
     if isinstance(value, PluginRef):
-        return value.name
+        return check_reference_name(value.name)
     if isinstance(value, OutputRef):
-        return f"{value.plugin}::{value.output}"
+        if not value.output.isidentifier():
+            raise ValueError(f"invalid output name {value.output!r}: expected an identifier")
+        return f"{check_reference_name(value.plugin)}::{value.output}"
     if isinstance(value, Plugin):
         if value.name is None:
             raise ValueError(f"cannot reference the name-less '{value.type}' block")
-        return value.name
+        return check_reference_name(value.name)
     if isinstance(value, Interpolated):
         return "interpolate(" + ", ".join(f"({_number(t)}, {format_value(v)})" for t, v in value.keys) + ")"
     if isinstance(value, TypedList):
@@ -136,6 +138,15 @@ def format_value(value: Any) -> str:
     if isinstance(value, (list, tuple)):
         return "List(" + ", ".join(format_value(v) for v in value) + ")"
     raise TypeError(f"cannot write a value of type {type(value).__name__}")
+
+
+def check_reference_name(name: str) -> str:
+    """A plugin name that reads back as a reference: name characters only, not a number."""
+    from .parser import _NUMBER, NAME_PATTERN
+    import re
+    if not re.fullmatch(NAME_PATTERN, name) or "::" in name or _NUMBER.fullmatch(name):
+        raise ValueError(f"invalid plugin name {name!r}: use letters, digits and _@|:.- and not a bare number")
+    return name
 
 
 def format_param(name: str, value: Any) -> str:
