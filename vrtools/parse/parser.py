@@ -21,7 +21,7 @@ _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 NAME_PATTERN = r"[A-Za-z0-9_@|:.\-$#\[\]<>!?&%~^+]+"
 _NAME = re.compile(NAME_PATTERN)
 _NUM_PATTERN = r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"  # one way to match: no backtracking blow-up
-_NUMBER = re.compile(_NUM_PATTERN + r"(?![A-Za-z0-9_@|:.\-$#\[\]<>!?&%~^+])")
+_NUMBER = re.compile(_NUM_PATTERN + r"(?![A-Za-z0-9_@|:.\-$#\[\]<>!?&%~^+])", re.ASCII)
 _INCLUDE = re.compile(r'#include[ \t]+"([^"\n]*)"')
 _BLOCK_HEADER = re.compile(
     r"[A-Za-z_][A-Za-z0-9_]*(?:[ \t]+" + NAME_PATTERN + r")?[ \t\r\n]*\{")
@@ -30,10 +30,10 @@ _HEX_CALLS = frozenset({"ListIntHex", "ListFloatHex", "ListVectorHex", "ListColo
 _N = _NUM_PATTERN
 _TRIPLE = r"\(\s*" + _N + r"\s*,\s*" + _N + r"\s*,\s*" + _N + r"\s*\)"
 _FAST_LISTS = {
-    "ListInt": re.compile(r"\(\s*(?:[-+]?\d+\s*(?:,\s*[-+]?\d+\s*)*)?\)"),
-    "ListFloat": re.compile(r"\(\s*(?:" + _N + r"\s*(?:,\s*" + _N + r"\s*)*)?\)"),
-    "ListVector": re.compile(r"\(\s*(?:Vector" + _TRIPLE + r"\s*(?:,\s*Vector" + _TRIPLE + r"\s*)*)?\)"),
-    "ListColor": re.compile(r"\(\s*(?:Color" + _TRIPLE + r"\s*(?:,\s*Color" + _TRIPLE + r"\s*)*)?\)"),
+    "ListInt": re.compile(r"\(\s*(?:[-+]?\d+\s*(?:,\s*[-+]?\d+\s*)*)?\)", re.ASCII),
+    "ListFloat": re.compile(r"\(\s*(?:" + _N + r"\s*(?:,\s*" + _N + r"\s*)*)?\)", re.ASCII),
+    "ListVector": re.compile(r"\(\s*(?:Vector" + _TRIPLE + r"\s*(?:,\s*Vector" + _TRIPLE + r"\s*)*)?\)", re.ASCII),
+    "ListColor": re.compile(r"\(\s*(?:Color" + _TRIPLE + r"\s*(?:,\s*Color" + _TRIPLE + r"\s*)*)?\)", re.ASCII),
 }
 #: Deepest nesting of List(...), (...) and interpolate(...) accepted (real files nest 4 or 5 deep).
 MAX_DEPTH = 100
@@ -369,8 +369,8 @@ class _Reader:
 _TRIVIA_START = frozenset(" \t\r\n\f\v\ufeff/")
 _NUM_GROUP = r"(" + _NUM_PATTERN + r")"
 _NUMBER_ARGS = re.compile(r"\(\s*" + _NUM_GROUP + r"\s*,\s*" + _NUM_GROUP + r"\s*,\s*" + _NUM_GROUP
-                          + r"(?:\s*,\s*" + _NUM_GROUP + r")?\s*\)")
-_INT = re.compile(r"[-+]?\d+")
+                          + r"(?:\s*,\s*" + _NUM_GROUP + r")?\s*\)", re.ASCII)
+_INT = re.compile(r"[-+]?\d+", re.ASCII)
 _IDENT_EQ = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\s*=")
 _PARAM_SYNC = re.compile(r";|(?=\})|\n(?=[ \t]*[A-Za-z_][A-Za-z0-9_]*[ \t]*=)")
 

@@ -47,6 +47,11 @@ def _number(x: Any) -> str:
     return format_float32(float(x))
 
 
+def _time(t: Any) -> str:
+    """Keyframe times keep double precision (V-Ray reads them as doubles)."""
+    return str(int(t)) if isinstance(t, (int, np.integer)) else format_float64(float(t))
+
+
 def _tuple(name: str, values: Iterable[float]) -> str:
     return f"{name}({', '.join(format_float32(v) for v in values)})"
 
@@ -126,7 +131,7 @@ def format_value(value: Any) -> str:
             raise ValueError(f"cannot reference the name-less '{value.type}' block")
         return check_reference_name(value.name)
     if isinstance(value, Interpolated):
-        return "interpolate(" + ", ".join(f"({_number(t)}, {format_value(v)})" for t, v in value.keys) + ")"
+        return "interpolate(" + ", ".join(f"({_time(t)}, {format_value(v)})" for t, v in value.keys) + ")"
     if isinstance(value, TypedList):
         return _typed_array(value.kind, value.items)
     if isinstance(value, np.ndarray):

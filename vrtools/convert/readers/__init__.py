@@ -1,0 +1,1 @@
+"""Mesh readers, one module per format; each returns MeshData (or a list of them)."""

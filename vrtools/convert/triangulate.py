@@ -1,0 +1,182 @@
+"""Polygons to triangles, right for concave polygons (not a fan from the first vertex).
+
+Triangles pass through; quads are split vectorised along the shorter diagonal that lies inside
+the quad (a concave quad has one valid diagonal); larger polygons are projected onto their
+best-fit plane (Newell normal) and ear-clipped with mapbox-earcut, then each triangle is oriented
+to agree with the polygon's normal, so the source's counter-clockwise winding is kept.
+Degenerate polygons (zero area, fewer than three distinct corners) are dropped and counted.
+Edge visibility marks the polygon's own edges (bit 0 v0-v1, bit 1 v1-v2, bit 2 v2-v0), not the
+diagonals: a quad gives 3 and 6, as ply2vrmesh writes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .mesh import MapChannel, MeshData, MeshError, TriMesh
+
+
+@dataclass
+class TriangulationReport:
+    triangles: int = 0
+    polygons: int = 0
+    ngons: int = 0
+    degenerate: int = 0
+    hidden: int = 0
+
+
+def _newell(points: np.ndarray) -> np.ndarray:
+    """Newell normals of polygons given as (F, n, 3) corner positions (area-weighted, unnormalised)."""
+    nxt = np.roll(points, -1, axis=1)
+    return 0.5 * np.cross(points, nxt).sum(axis=1)
+
+
+def _tri_normal(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    return 0.5 * np.cross(b - a, c - a)
+
+
+def _split_quads(pos: np.ndarray, quads: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(Q, 4) corner slots -> local triangle corner slots (2Q, 3), validity mask (Q,), and visibility.
+
+    Works on corner *slots* 0..3 so that per-corner attributes follow the same split.
+    """
+    p = pos[quads].astype(np.float64)  # (Q, 4, 3)
+    normal = _newell(p)
+    # diagonal 0-2: triangles (0,1,2), (0,2,3); diagonal 1-3: (0,1,3), (1,2,3)
+    n012 = _tri_normal(p[:, 0], p[:, 1], p[:, 2])
+    n023 = _tri_normal(p[:, 0], p[:, 2], p[:, 3])
+    n013 = _tri_normal(p[:, 0], p[:, 1], p[:, 3])
+    n123 = _tri_normal(p[:, 1], p[:, 2], p[:, 3])
+    dot = lambda a, b: np.einsum("ij,ij->i", a, b)
+    ok02 = (dot(n012, normal) > 0) & (dot(n023, normal) > 0)
+    ok13 = (dot(n013, normal) > 0) & (dot(n123, normal) > 0)
+    d02 = np.einsum("ij,ij->i", p[:, 2] - p[:, 0], p[:, 2] - p[:, 0])
+    d13 = np.einsum("ij,ij->i", p[:, 3] - p[:, 1], p[:, 3] - p[:, 1])
+    use13 = (ok13 & ~ok02) | (ok13 & ok02 & (d13 < d02))
+    slots = np.where(use13[:, None, None],
+                     np.array([[0, 1, 3], [1, 2, 3]]), np.array([[0, 1, 2], [0, 2, 3]]))
+    vis = np.where(use13[:, None], np.array([5, 3]), np.array([3, 6]))  # 013: 0-1,3-0 ; 123: 1-2,2-3
+    valid = ok02 | ok13
+    return slots.reshape(-1, 3), valid, vis.reshape(-1)
+
+
+def _earcut(points3: np.ndarray) -> np.ndarray | None:
+    """Ear-clip one polygon given its (n, 3) points; returns (t, 3) local corner slots or None."""
+    import mapbox_earcut
+    normal = _newell(points3[None])[0]
+    length = np.linalg.norm(normal)
+    if length <= 0 or not np.isfinite(length):
+        return None
+    normal /= length
+    # an orthonormal basis of the polygon's plane, u x v = normal (keeps the orientation)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(helper, normal)
+    u /= np.linalg.norm(u)
+    v = np.cross(normal, u)
+    centred = points3 - points3.mean(axis=0)
+    flat = np.stack([centred @ u, centred @ v], axis=1)
+    tris = mapbox_earcut.triangulate_float64(flat, np.array([len(flat)], dtype=np.uint32))
+    if tris.size == 0:
+        return None
+    tris = tris.reshape(-1, 3).astype(np.int64)
+    a, b, c = flat[tris[:, 0]], flat[tris[:, 1]], flat[tris[:, 2]]
+    area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    flip = area < 0
+    tris[flip] = tris[flip][:, [0, 2, 1]]
+    return tris
+
+
+def _edge_visibility(local: np.ndarray, n: int) -> np.ndarray:
+    """Bits for the polygon's own edges among each triangle's three edges (slots are 0..n-1)."""
+    a, b, c = local[:, 0], local[:, 1], local[:, 2]
+    own = lambda x, y: ((y - x) % n == 1) | ((x - y) % n == 1)
+    return own(a, b).astype(np.int32) | (own(b, c).astype(np.int32) << 1) | (own(c, a).astype(np.int32) << 2)
+
+
+def triangulate(mesh: MeshData) -> tuple[TriMesh, TriangulationReport]:
+    """Triangulate every visible polygon; per-corner and per-face data follow the triangles."""
+    mesh.validate()
+    report = TriangulationReport(polygons=mesh.face_count)
+    sizes = mesh.face_sizes.astype(np.int64)
+    starts = mesh.face_starts
+    keep = np.ones(mesh.face_count, dtype=bool)
+    if mesh.face_hidden is not None:
+        keep &= ~mesh.face_hidden
+        report.hidden = int(mesh.face_hidden.sum())
+    pos = mesh.positions.astype(np.float64)
+
+    corner_rows: list[np.ndarray] = []   # (t, 3) indices into mesh.corners (global corner slots)
+    face_rows: list[np.ndarray] = []     # (t,) source polygon
+    vis_rows: list[np.ndarray] = []
+
+    tri_faces = np.flatnonzero(keep & (sizes == 3))
+    if tri_faces.size:
+        c = starts[tri_faces][:, None] + np.arange(3)
+        corner_rows.append(c)
+        face_rows.append(tri_faces)
+        vis_rows.append(np.full(tri_faces.size, 7, dtype=np.int32))
+
+    quad_faces = np.flatnonzero(keep & (sizes == 4))
+    if quad_faces.size:
+        qc = starts[quad_faces][:, None] + np.arange(4)          # global corner slots (Q, 4)
+        local, valid, vis = _split_quads(pos, mesh.corners[qc])
+        owner = np.repeat(np.arange(quad_faces.size), 2)
+        good = np.repeat(valid, 2)
+        corner_rows.append(qc[owner[good], :][np.arange(good.sum())[:, None], local[good]])
+        face_rows.append(quad_faces[owner[good]])
+        vis_rows.append(vis[good].astype(np.int32))
+        report.degenerate += int((~valid).sum())
+
+    big = np.flatnonzero(keep & (sizes > 4))
+    report.ngons = int(big.size)
+    for f in big.tolist():
+        s, n = int(starts[f]), int(sizes[f])
+        slots = np.arange(s, s + n)
+        local = _earcut(pos[mesh.corners[slots]])
+        if local is None:
+            report.degenerate += 1
+            continue
+        corner_rows.append(slots[local])
+        face_rows.append(np.full(local.shape[0], f, dtype=np.int64))
+        vis_rows.append(_edge_visibility(local, n))
+
+    if not corner_rows:
+        raise MeshError("no triangles left after triangulation (every face is hidden or degenerate)", mesh.source)
+    gc = np.concatenate(corner_rows).astype(np.int64)            # (T, 3) global corner slots
+    src = np.concatenate(face_rows).astype(np.int64)
+    vis = np.concatenate(vis_rows).astype(np.int32)
+    order = np.argsort(src, kind="stable")                        # keep the source's face order
+    gc, src, vis = gc[order], src[order], vis[order]
+
+    faces = mesh.corners[gc].astype(np.int32)
+    # drop triangles that collapsed (repeated vertex or zero area), e.g. from degenerate quads
+    p = pos[faces]
+    area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    scale = float(np.ptp(pos, axis=0).max()) or 1.0
+    alive = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0]) \
+        & (area2 > 1e-12 * scale * scale)
+    dead_polys = np.setdiff1d(np.unique(src[~alive]), np.unique(src[alive]))
+    report.degenerate += int(dead_polys.size)
+    gc, src, vis, faces = gc[alive], src[alive], vis[alive], faces[alive]
+    if faces.shape[0] == 0:
+        raise MeshError("no triangles left after triangulation (every face is degenerate)", mesh.source)
+
+    channels = [MapChannel(ch.name, ch.values, ch.corners[gc].astype(np.int32), ch.kind) for ch in mesh.channels]
+    tri = TriMesh(
+        positions=mesh.positions.astype(np.float32),
+        faces=faces,
+        normals=None if mesh.normals is None else mesh.normals.astype(np.float32),
+        normal_faces=None if mesh.normal_corners is None else mesh.normal_corners[gc].astype(np.int32),
+        channels=channels,
+        material_ids=None if mesh.material_ids is None else mesh.material_ids[src].astype(np.int32),
+        material_names=list(mesh.material_names),
+        smoothing_groups=None if mesh.smoothing_groups is None else mesh.smoothing_groups[src].astype(np.int32),
+        edge_visibility=vis,
+        velocities=None if mesh.velocities is None else mesh.velocities.astype(np.float32),
+        source_faces=src.astype(np.int32),
+        name=mesh.name,
+    )
+    report.triangles = tri.triangle_count
+    return tri, report
