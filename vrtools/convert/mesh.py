@@ -55,6 +55,7 @@ class MeshData:
     smoothing_groups: np.ndarray | None = None # (F,) int32, 0 = off
     velocities: np.ndarray | None = None       # (n, 3) float32, scene units per frame
     face_hidden: np.ndarray | None = None      # (F,) bool: USD holes, dropped at triangulation
+    edge_visibility: np.ndarray | None = None  # (F,) int32 edge bits of triangle faces (from .vrscene/.vrmesh)
     transform: np.ndarray = field(default_factory=lambda: np.eye(4))   # object to world, float64
     meters_per_unit: float | None = None
     up_axis: str | None = None                 # "Y" or "Z" when the source says

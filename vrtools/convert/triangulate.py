@@ -116,7 +116,10 @@ def triangulate(mesh: MeshData) -> tuple[TriMesh, TriangulationReport]:
         c = starts[tri_faces][:, None] + np.arange(3)
         corner_rows.append(c)
         face_rows.append(tri_faces)
-        vis_rows.append(np.full(tri_faces.size, 7, dtype=np.int32))
+        if mesh.edge_visibility is not None:   # a triangle source keeps its own edge flags
+            vis_rows.append(mesh.edge_visibility[tri_faces].astype(np.int32) & 7)
+        else:
+            vis_rows.append(np.full(tri_faces.size, 7, dtype=np.int32))
 
     quad_faces = np.flatnonzero(keep & (sizes == 4))
     if quad_faces.size:
