@@ -39,7 +39,8 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
             os.dup2(devnull, sys.stdout.fileno())
             sys.exit(EXIT_OK)
         except (OSError, ValueError) as err:
-            _fail_input(f"vrtool: {err}")
+            from .convert.mesh import MeshError
+            _fail_input(str(err) if isinstance(err, MeshError) else f"vrtool: {err}")
         except click.ClickException:
             raise  # usage errors: click prints them and exits 2
         except KeyboardInterrupt:
@@ -70,6 +71,11 @@ def info(scene: str, as_json: bool, no_includes: bool) -> None:
 
     Geometry totals come from payload headers: no payload is decoded.
     """
+    if scene.lower().endswith(".vrmesh"):
+        from .convert.vrmesh import read_vrmesh
+        data = read_vrmesh(scene).summary()
+        click.echo(json.dumps(data, indent=2, default=str) if as_json else _summary_text(scene, data))
+        return
     from .parse.info import scene_info
     from .schema.overlay import FILE_PARAMS
     summary = scene_info(load(scene, follow_includes=not no_includes), FILE_PARAMS)
@@ -208,6 +214,118 @@ def schema(plugin: str | None, list_all: bool, category: str | None, word: str |
         click.echo(json.dumps(describe.plugin_dict(s), indent=2))
     else:
         click.echo("\n".join(describe.plugin_text(s)))
+
+
+def _summary_text(path: str, data: dict) -> str:
+    lines = [f"{path}:"]
+    for key, value in data.items():
+        lines.append(f"  {key}: {value}")
+    return "\n".join(lines)
+
+
+def _mesh_inputs(paths: tuple[str, ...]) -> list[str]:
+    from pathlib import Path
+    from .convert.pipeline import READ_EXTENSIONS
+    out: list[str] = []
+    for p in paths:
+        path = Path(p)
+        if path.is_dir():
+            out.extend(str(f) for f in sorted(path.iterdir()) if f.suffix.lower() in READ_EXTENSIONS)
+        else:
+            out.append(p)
+    return out
+
+
+def _convert_one(job: tuple[list[str], str, Any]) -> Any:
+    from .convert.pipeline import convert as run
+    inputs, output, options = job
+    return run(inputs, output, options)
+
+
+@main.command()
+@click.argument("paths", nargs=-1, required=True)
+@click.option("--info", "info_only", is_flag=True, help="Describe the inputs (like ply2vrmesh -info); write nothing.")
+@click.option("--up", type=click.Choice(["y", "z"]), help="Up axis of the output (V-Ray's default is z).")
+@click.option("--source-up", type=click.Choice(["y", "z"]), help="Up axis of the input when the file does not say.")
+@click.option("--flip", type=click.Choice(["flipYZ", "flipYPosZ", "flipXPosZ"]), help="ply2vrmesh's axis flips; the winding stays correct.")
+@click.option("--scale", type=float, default=1.0, show_default=True)
+@click.option("--meters-per-unit", type=float, help="Convert the units a file declares (USD, glTF, .vrscene) to this.")
+@click.option("--smooth-angle", type=float, help="Compute smoothed normals where the input has none.")
+@click.option("--flip-normals", is_flag=True, help="Turn the mesh inside out (winding and normals).")
+@click.option("--weld", type=float, help="Merge vertices closer than this (0 merges exact duplicates).")
+@click.option("--unwrap", is_flag=True, help="Add a UV channel made by xatlas.")
+@click.option("--unwrap-max-faces", type=int, default=2_000_000, show_default=True)
+@click.option("--faces-per-voxel", type=int, default=10000, show_default=True)
+@click.option("--preview-faces", type=int, default=9973, show_default=True)
+@click.option("--preview-type", type=click.Choice(["face_sampling", "edge_collapse"]), default="face_sampling",
+              show_default=True)
+@click.option("--node", help="From a .vrscene: the Node or GeomStaticMesh to convert (default: all meshes).")
+@click.option("--apply-transform", is_flag=True, help="From a .vrscene: bake the Node transform.")
+@click.option("--per-node", is_flag=True, help="From glTF: keep nodes apart instead of merging them.")
+@click.option("--no-nodes", is_flag=True, help="To .vrscene: only the GeomStaticMesh, no Node or materials.")
+@click.option("--proxy-node", help="To .vrscene: a Node whose GeomMeshFile loads this .vrmesh path.")
+@click.option("--format", "out_format", type=click.Choice(["vrmesh", "vrscene", "obj", "ply", "glb"]),
+              default="vrmesh", show_default=True, help="Output format when OUT is a folder (batch).")
+@click.option("--jobs", type=int, default=1, show_default=True, help="Parallel conversions in a batch.")
+@click.option("-q", "--quiet", is_flag=True)
+@handle_errors
+def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: str | None, flip: str | None,
+            scale: float, meters_per_unit: float | None, smooth_angle: float | None, flip_normals: bool,
+            weld: float | None, unwrap: bool, unwrap_max_faces: int, faces_per_voxel: int, preview_faces: int,
+            preview_type: str, node: str | None, apply_transform: bool, per_node: bool, no_nodes: bool,
+            proxy_node: str | None, out_format: str, jobs: int, quiet: bool) -> None:
+    """Convert meshes: IN... OUT. OBJ, PLY, glTF/GLB, USD, .vrscene and .vrmesh in; .vrmesh,
+    .vrscene (GeomStaticMesh), OBJ, PLY and GLB out. Several inputs into one .vrmesh make frames;
+    an OUT folder converts each input on its own (with --jobs)."""
+    from pathlib import Path
+    from .convert.pipeline import ConvertOptions, read_meshes
+    options = ConvertOptions(up=up, source_up=source_up, flip=flip, scale=scale, meters_per_unit=meters_per_unit,
+                             smooth_angle=smooth_angle, flip_normals=flip_normals, weld=weld, unwrap=unwrap,
+                             unwrap_max_faces=unwrap_max_faces, faces_per_voxel=faces_per_voxel,
+                             preview_faces=preview_faces, preview_type=preview_type, node=node,
+                             apply_transform=apply_transform, per_node=per_node, scene_nodes=not no_nodes,
+                             proxy_node=proxy_node)
+    if info_only:
+        for path in _mesh_inputs(paths):
+            if path.lower().endswith(".vrmesh"):
+                from .convert.vrmesh import read_vrmesh
+                click.echo(_summary_text(path, read_vrmesh(path).summary()))
+                continue
+            frames = read_meshes(path, options)
+            for i, meshes in enumerate(frames):
+                for m in meshes:
+                    lo, hi = m.positions.min(axis=0), m.positions.max(axis=0)
+                    chans = ", ".join(f"{c.name} ({c.kind})" for c in m.channels) or "none"
+                    click.echo(f"{path}: frame {i}: '{m.name}': {m.face_count} polygons, {len(m.positions)} "
+                               f"vertices, normals {'yes' if m.normals is not None else 'no'}, channels: {chans}, "
+                               f"materials: {', '.join(m.material_names) or 'none'}, "
+                               f"bbox {lo.tolist()} - {hi.tolist()}")
+        return
+    if len(paths) < 2:
+        raise click.UsageError("give the input(s) and then the output: vrtool convert IN... OUT")
+    *ins, out = paths
+    inputs = _mesh_inputs(tuple(ins))
+    if not inputs:
+        raise click.UsageError("no mesh files among the inputs")
+    if Path(out).is_dir():
+        jobs_list = [([i], str(Path(out) / f"{Path(i).stem}.{out_format}"), options) for i in inputs]
+    else:
+        jobs_list = [(inputs, out, options)]
+    if jobs > 1 and len(jobs_list) > 1:
+        from concurrent.futures import ProcessPoolExecutor
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            results = list(pool.map(_convert_one, jobs_list))
+    else:
+        results = []
+        for n, job in enumerate(jobs_list, 1):
+            if len(jobs_list) > 1 and not quiet and sys.stderr.isatty():
+                click.echo(f"[{n}/{len(jobs_list)}] {job[0][0]}", err=True)
+            results.append(_convert_one(job))
+    if not quiet:
+        for r in results:
+            click.echo(r.summary())
+            for note in r.notes:
+                click.echo(f"  note: {note}")
 
 
 def _codes(values: tuple[str, ...]) -> list[str]:

@@ -1,0 +1,209 @@
+"""``vrtool convert``'s work: read any supported mesh, process it, write .vrmesh / .vrscene / OBJ /
+PLY / GLB. One function per step, each usable from Python."""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .mesh import MeshData, MeshError, TriMesh
+from .triangulate import TriangulationReport, triangulate
+
+READ_EXTENSIONS = (".obj", ".ply", ".gltf", ".glb", ".usd", ".usda", ".usdc", ".usdz", ".vrscene", ".vrmesh")
+WRITE_EXTENSIONS = (".vrmesh", ".vrscene", ".obj", ".ply", ".glb")
+
+
+@dataclass
+class ConvertOptions:
+    """Every option of ``vrtool convert`` (ply2vrmesh's names in the comments)."""
+
+    up: str | None = None                   # output up axis y|z (source up from the file or source_up)
+    source_up: str | None = None
+    flip: str | None = None                 # flipYZ | flipYPosZ | flipXPosZ (-flipYZ, ...)
+    scale: float = 1.0
+    meters_per_unit: float | None = None    # convert declared units (USD, glTF, .vrscene) to this
+    smooth_angle: float | None = None       # -smoothAngle; computes normals where missing
+    flip_normals: bool = False              # -flipNormals
+    weld: float | None = None               # merge vertices closer than this (0: exact duplicates)
+    unwrap: bool = False
+    unwrap_max_faces: int = 2_000_000
+    faces_per_voxel: int = 10000            # -facesPerVoxel
+    preview_faces: int = 9973               # -previewFaces
+    preview_type: str = "face_sampling"     # -previewType
+    node: str | None = None                 # -vrsceneNodeName
+    apply_transform: bool = False           # -vrsceneApplyTm
+    per_node: bool = False                  # glTF: one proxy per node
+    scene_nodes: bool = True                # .vrscene output: Node + materials around the mesh
+    proxy_node: str | None = None           # .vrscene output: a GeomMeshFile pointing at this .vrmesh
+    frame: int = 0                          # which frame of a .vrmesh input
+
+
+@dataclass
+class ConvertResult:
+    output: str
+    frames: int
+    triangles: int
+    vertices: int
+    map_channels: int
+    materials: int
+    seconds: float
+    voxels: int | None = None
+    bytes: int = 0
+    notes: list[str] = field(default_factory=list)
+
+    def summary(self) -> str:
+        vox = f", {self.voxels} voxels" if self.voxels is not None else ""
+        frames = f"{self.frames} frames, " if self.frames > 1 else ""
+        return (f"{self.output}: {frames}{self.triangles} triangles, {self.vertices} vertices{vox}, "
+                f"{self.map_channels} map channels, {self.materials} materials, "
+                f"{self.bytes / 1e6:.2f} MB in {self.seconds:.2f} s")
+
+
+def read_meshes(path: str, options: ConvertOptions | None = None) -> list[list[MeshData]]:
+    """Frames of meshes from one file: ``[[mesh, ...]]`` (one frame unless animated USD)."""
+    o = options or ConvertOptions()
+    ext = Path(path).suffix.lower()
+    if not os.path.isfile(path):
+        raise MeshError("file does not exist", path)
+    if ext == ".obj":
+        from .readers.obj import read_obj
+        return [[read_obj(path)]]
+    if ext == ".ply":
+        from .readers.ply import read_ply
+        return [[read_ply(path)]]
+    if ext in (".gltf", ".glb"):
+        from .readers.gltf import read_gltf
+        return [read_gltf(path, per_node=o.per_node)]
+    if ext in (".usd", ".usda", ".usdc", ".usdz"):
+        from .readers.usd import read_usd_frames
+        frames = read_usd_frames(path)
+        return [meshes for _, meshes in frames]
+    if ext == ".vrscene":
+        from .vrscene_io import read_vrscene
+        return [read_vrscene(path, node=o.node, apply_transform=o.apply_transform)]
+    if ext == ".vrmesh":
+        from .vrmesh import read_vrmesh
+        vf = read_vrmesh(path)
+        return [[_tri_to_mesh(vf.mesh(i), path)] for i in range(vf.frame_count)]
+    raise MeshError(f"unknown input format '{ext}': expected one of {', '.join(READ_EXTENSIONS)}", path)
+
+
+def _tri_to_mesh(tri: TriMesh, path: str) -> MeshData:
+    """A triangle mesh (from a .vrmesh) as MeshData, so it runs through the same pipeline."""
+    from .mesh import MapChannel
+    t = tri.triangle_count
+    return MeshData(tri.positions, np.full(t, 3, np.int32), tri.faces.reshape(-1).astype(np.int32),
+                    normals=tri.normals,
+                    normal_corners=None if tri.normal_faces is None else tri.normal_faces.reshape(-1),
+                    channels=[MapChannel(c.name, c.values, c.corners.reshape(-1), c.kind) for c in tri.channels],
+                    material_ids=tri.material_ids, material_names=list(tri.material_names),
+                    smoothing_groups=tri.smoothing_groups, velocities=tri.velocities,
+                    edge_visibility=tri.edge_visibility, name=tri.name, source=path)
+
+
+def process(mesh: MeshData, o: ConvertOptions, notes: list[str]) -> tuple[TriMesh, TriangulationReport]:
+    """Units, axes, scale, welding, normals, then triangulation and unwrapping, in that order."""
+    from . import process as P
+    if o.meters_per_unit is not None and P.convert_units(mesh, o.meters_per_unit):
+        notes.append(f"units: scaled to {o.meters_per_unit:g} m per unit")
+    if o.up is not None and P.set_up_axis(mesh, o.up, o.source_up):
+        notes.append(f"up axis: rotated to +{o.up.upper()}")
+    if o.flip is not None:
+        if o.flip not in P.AXIS_FLIPS:
+            raise MeshError(f"unknown flip '{o.flip}': expected {', '.join(sorted(P.AXIS_FLIPS))}", mesh.source)
+        P.apply_linear(mesh, P.AXIS_FLIPS[o.flip])
+    if o.scale != 1.0:
+        P.scale_mesh(mesh, o.scale)
+    if o.weld is not None:
+        removed = P.weld(mesh, o.weld)
+        if removed:
+            notes.append(f"weld: merged {removed} vertices")
+    if o.smooth_angle is not None and P.smooth_normals(mesh, o.smooth_angle):
+        notes.append(f"normals: smoothed at {o.smooth_angle:g} degrees")
+    if o.flip_normals:
+        P.flip_normals(mesh)
+    tri, report = triangulate(mesh)
+    if report.degenerate:
+        notes.append(f"dropped {report.degenerate} degenerate polygon(s)")
+    if o.unwrap:
+        P.unwrap(tri, max_faces=o.unwrap_max_faces)
+        notes.append(f"unwrap: new map channel {len(tri.channels)} 'unwrap'")
+    return tri, report
+
+
+def _merge(meshes: list[MeshData]) -> MeshData:
+    if len(meshes) == 1:
+        return meshes[0]
+    from .merge import merge_meshes
+    return merge_meshes(meshes)
+
+
+def convert(inputs: list[str], output: str, options: ConvertOptions | None = None,
+            progress: Callable[[str], None] | None = None) -> ConvertResult:
+    """Convert one or more inputs into one output. Several inputs (or an animated USD) make a
+    multi-frame .vrmesh; for other outputs they are merged. Nothing is written on error."""
+    o = options or ConvertOptions()
+    t0 = time.perf_counter()
+    ext = Path(output).suffix.lower()
+    if ext not in WRITE_EXTENSIONS:
+        raise MeshError(f"unknown output format '{ext}': expected one of {', '.join(WRITE_EXTENSIONS)}", output)
+    for path in inputs:
+        if os.path.abspath(path) == os.path.abspath(output):
+            raise MeshError("the output would overwrite the input", output)
+    notes: list[str] = []
+    frames: list[TriMesh] = []
+    for path in inputs:
+        for frame_meshes in read_meshes(path, o):
+            mesh = _merge(frame_meshes)
+            if progress:
+                progress(f"{path}: {mesh.face_count} polygons")
+            tri, _ = process(mesh, o, notes)
+            frames.append(tri)
+    if not frames:
+        raise MeshError("no mesh found in the input", inputs[0] if inputs else None)
+    first = frames[0]
+    voxels = None
+    if ext == ".vrmesh":
+        from .vrmesh import write_vrmesh
+        info = write_vrmesh(output, frames, faces_per_voxel=o.faces_per_voxel, preview_faces=o.preview_faces,
+                            preview_type=o.preview_type, exporter_info=f"vrtool convert {' '.join(inputs)}")
+        voxels = int(info.get("voxels", 0)) if isinstance(info, dict) else None
+    elif ext == ".vrscene":
+        from .vrscene_io import write_vrscene
+        write_vrscene(output, frames[:1], nodes=o.scene_nodes, proxy_file=o.proxy_node)
+        if len(frames) > 1:
+            notes.append("a .vrscene gets the first frame only")
+    else:
+        _write_trimesh_file(output, first)
+    return ConvertResult(output, len(frames), first.triangle_count, len(first.positions), len(first.channels),
+                         len(set(first.material_ids.tolist())) if first.material_ids is not None else 1,
+                         time.perf_counter() - t0, voxels, os.path.getsize(output), notes)
+
+
+def _write_trimesh_file(path: str, tri: TriMesh) -> None:
+    """OBJ / PLY / GLB through trimesh, so a proxy can be looked at in any viewer."""
+    try:
+        import trimesh
+    except ImportError:  # pragma: no cover
+        raise MeshError("writing OBJ/PLY/GLB needs trimesh: pip install 'vrtools[convert]'", path) from None
+    from .._fsutil import atomic_write_bytes
+    visual = None
+    if tri.channels and tri.channels[0].kind == "uv":
+        # trimesh stores one UV per vertex: split vertices at UV seams by unique (vertex, uv) pairs
+        ch = tri.channels[0]
+        pairs = np.stack([tri.faces.reshape(-1), ch.corners.reshape(-1)], axis=1)
+        uniq, inverse = np.unique(pairs, axis=0, return_inverse=True)
+        positions = tri.positions[uniq[:, 0]]
+        faces = inverse.reshape(-1, 3)
+        visual = trimesh.visual.TextureVisuals(uv=ch.values[uniq[:, 1], :2])
+    else:
+        positions, faces = tri.positions, tri.faces
+    mesh = trimesh.Trimesh(vertices=positions, faces=faces, visual=visual, process=False)
+    fmt = Path(path).suffix.lower().lstrip(".")
+    data = mesh.export(file_type=fmt)
+    atomic_write_bytes(path, data if isinstance(data, bytes) else data.encode("utf-8"))
