@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vrtools.convert.mesh import MapChannel, MeshData, MeshError
-from vrtools.convert.triangulate import triangulate
+from vrtools.convert.triangulate import triangulate, triangulate_polygon
 
 from ..conftest import CORPUS
 
@@ -148,3 +148,16 @@ def test_random_star_polygons_cover_their_area_without_flips(radii: list[float],
     assert (areas > -1e-9).all()
     assert areas.sum() == pytest.approx(polygon_area(pts.astype(np.float32)), rel=1e-4, abs=1e-6)
     assert report.triangles + 0 == tri.triangle_count
+
+
+@pytest.mark.parametrize("hole_winding", [1, -1])
+def test_polygon_with_a_hole(hole_winding: int) -> None:
+    outer = np.array([[0, 0, 0], [4, 0, 0], [4, 4, 0], [0, 4, 0]], float)
+    hole = np.array([[1, 1, 0], [3, 1, 0], [3, 3, 0], [1, 3, 0]], float)[::hole_winding]
+    tris = triangulate_polygon(outer, [hole])
+    pts = np.concatenate([outer, hole])
+    areas = signed_areas(pts, tris, np.array([0, 0, 1.0]))
+    assert (areas > 0).all() and areas.sum() == pytest.approx(16 - 4)
+    centroids = pts[tris].mean(axis=1)
+    inside_hole = (centroids[:, 0] > 1) & (centroids[:, 0] < 3) & (centroids[:, 1] > 1) & (centroids[:, 1] < 3)
+    assert not inside_hole.any()

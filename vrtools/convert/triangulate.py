@@ -88,6 +88,31 @@ def _earcut(points3: np.ndarray) -> np.ndarray | None:
     return tris
 
 
+def triangulate_polygon(outer: np.ndarray, holes: list[np.ndarray] | None = None) -> np.ndarray:
+    """Triangles of one planar polygon with holes, as (t, 3) indices into ``outer`` followed by
+    each hole's points; oriented like ``outer`` (its Newell normal). Holes may wind either way."""
+    import mapbox_earcut
+    rings = [np.asarray(outer, np.float64)] + [np.asarray(h, np.float64) for h in (holes or [])]
+    pts = np.concatenate(rings)
+    normal = _newell(rings[0][None])[0]
+    length = np.linalg.norm(normal)
+    if not length > 0:
+        raise MeshError("the outer ring has no area")
+    normal /= length
+    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    u = np.cross(helper, normal)
+    u /= np.linalg.norm(u)
+    v = np.cross(normal, u)
+    c = pts - rings[0].mean(axis=0)
+    flat = np.stack([c @ u, c @ v], axis=1)
+    ends = np.cumsum([len(r) for r in rings]).astype(np.uint32)
+    tris = mapbox_earcut.triangulate_float64(flat, ends).reshape(-1, 3).astype(np.int64)
+    a, b, cc = flat[tris[:, 0]], flat[tris[:, 1]], flat[tris[:, 2]]
+    area = (b[:, 0] - a[:, 0]) * (cc[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (cc[:, 0] - a[:, 0])
+    tris[area < 0] = tris[area < 0][:, [0, 2, 1]]
+    return tris
+
+
 def _edge_visibility(local: np.ndarray, n: int) -> np.ndarray:
     """Bits for the polygon's own edges among each triangle's three edges (slots are 0..n-1)."""
     a, b, c = local[:, 0], local[:, 1], local[:, 2]
