@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[all]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -17,6 +17,9 @@ demo: $(STAMP)
 	$(BIN)/vrtool info fixtures/scenes/valid/includes/root.vrscene
 	$(BIN)/vrtool verify fixtures/scenes/valid/*.vrscene fixtures/scenes/valid/includes/root.vrscene
 	$(BIN)/vrtool fmt --check fixtures/scenes/valid/includes/materials.vrscene
+	$(BIN)/vrtool schema RenderView
+	$(BIN)/vrtool lint --exit-zero --statistics fixtures/scenes/valid
+	$(BIN)/vrtool lint --exit-zero fixtures/scenes/valid/payloads.vrscene
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
