@@ -17,24 +17,13 @@ AXIS_FLIPS: dict[str, np.ndarray] = {
 Y_UP_TO_Z_UP = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], float)    # (x, y, z) -> (x, -z, y)
 
 
-def _corner_permutation(mesh: MeshData) -> np.ndarray:
-    """Index array that reverses the corner order of every polygon."""
-    sizes = mesh.face_sizes.astype(np.int64)
-    starts = mesh.face_starts
-    owner_start = np.repeat(starts, sizes)
-    owner_size = np.repeat(sizes, sizes)
-    local = np.arange(mesh.corners.shape[0], dtype=np.int64) - owner_start
-    return owner_start + (owner_size - 1 - local)
-
-
 def reverse_winding(mesh: MeshData) -> None:
-    """Reverse every polygon (and its per-corner normals and UVs) so front and back swap."""
-    perm = _corner_permutation(mesh)
-    mesh.corners = mesh.corners[perm]
-    if mesh.normal_corners is not None:
-        mesh.normal_corners = mesh.normal_corners[perm]
-    for ch in mesh.channels:
-        ch.corners = ch.corners[perm]
+    """In place: reverse every polygon (per-corner normals, UVs and edge bits follow), so front
+    and back swap. The work is :func:`vrtools.convert.merge.reverse_winding`'s."""
+    from .merge import reverse_winding as reversed_mesh
+    r = reversed_mesh(mesh)
+    mesh.corners, mesh.normal_corners, mesh.channels = r.corners, r.normal_corners, r.channels
+    mesh.edge_visibility = r.edge_visibility
 
 
 def flip_normals(mesh: MeshData) -> None:

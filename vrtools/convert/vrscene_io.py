@@ -14,6 +14,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from ..parse import Interpolated, PluginRef, Scene, Transform, TypedList, VrsceneError, dump, load, loads
+from .merge import bake_transform
 from .mesh import MapChannel, MeshData, MeshError, TriMesh
 
 
@@ -127,28 +128,9 @@ def read_vrscene(path: str, *, node: str | None = None, apply_transform: bool = 
             if isinstance(t, Transform):
                 mesh.transform = t.to_4x4()
             if apply_transform:
-                bake_transform(mesh)
+                mesh = bake_transform(mesh)
         meshes.append(mesh)
     return meshes
-
-
-def bake_transform(mesh: MeshData) -> None:
-    """Apply ``mesh.transform`` to positions, normals and velocities; the transform becomes identity."""
-    m = np.asarray(mesh.transform, dtype=np.float64)
-    if np.allclose(m, np.eye(4)):
-        return
-    lin = m[:3, :3]
-    mesh.positions = (mesh.positions.astype(np.float64) @ lin.T + m[:3, 3]).astype(np.float32)
-    if mesh.normals is not None:
-        nrm = mesh.normals.astype(np.float64) @ np.linalg.inv(lin)
-        length = np.linalg.norm(nrm, axis=1, keepdims=True)
-        mesh.normals = (nrm / np.where(length > 0, length, 1)).astype(np.float32)
-    if mesh.velocities is not None:
-        mesh.velocities = (mesh.velocities.astype(np.float64) @ lin.T).astype(np.float32)
-    if np.linalg.det(lin) < 0:  # a mirror: keep the front faces counter-clockwise
-        from .process import reverse_winding
-        reverse_winding(mesh)
-    mesh.transform = np.eye(4)
 
 
 @dataclass
