@@ -133,6 +133,8 @@ def process(mesh: MeshData, o: ConvertOptions, notes: list[str]) -> tuple[TriMes
     if o.unwrap:
         P.unwrap(tri, max_faces=o.unwrap_max_faces)
         notes.append(f"unwrap: new map channel {len(tri.channels)} 'unwrap'")
+    elif not any(c.kind == "uv" for c in tri.channels):
+        notes.append("the mesh has no UVs: add --unwrap for a map channel made by xatlas")
     return tri, report
 
 

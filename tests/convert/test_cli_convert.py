@@ -1,0 +1,104 @@
+"""`vrtool convert` end to end: formats in and out, frames, options, errors and no partial output."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import vrtools
+from vrtools.cli import main
+from vrtools.convert.vrmesh import read_vrmesh
+from vrtools.lint import LintConfig, lint_file
+
+from ..conftest import CORPUS
+
+
+def run(*args: str) -> tuple[int, str, str]:
+    r = CliRunner().invoke(main, list(args))
+    return r.exit_code, r.stdout, r.stderr
+
+
+@pytest.fixture()
+def glb(tmp_path: Path) -> Path:
+    import trimesh
+    box = trimesh.creation.box(extents=(2, 2, 2))
+    path = tmp_path / "box.glb"
+    box.export(path)
+    return path
+
+
+def test_glb_to_vrmesh_and_back(tmp_path: Path, glb: Path) -> None:
+    out = tmp_path / "box.vrmesh"
+    code, stdout, _ = run("convert", str(glb), str(out))
+    assert code == 0 and stdout.startswith(f"{out}: 12 triangles, 8 vertices, 1 voxels")
+    assert "no UVs: add --unwrap" in stdout
+    mesh = read_vrmesh(str(out)).mesh()
+    assert mesh.triangle_count == 12
+    np.testing.assert_allclose(np.abs(mesh.positions), 1.0)
+    code, stdout, _ = run("info", str(out), "--json")
+    assert code == 0 and json.loads(stdout)["faces"] == 12
+
+
+def test_unwrap_up_axis_and_scale(tmp_path: Path, glb: Path) -> None:
+    out = tmp_path / "box.vrmesh"
+    code, stdout, _ = run("convert", str(glb), str(out), "--unwrap", "--up", "z", "--scale", "100")
+    assert code == 0 and "up axis: rotated to +Z" in stdout
+    mesh = read_vrmesh(str(out)).mesh()
+    assert len(mesh.channels) == 1 and mesh.channels[0].name == "unwrap"
+    np.testing.assert_allclose(np.abs(mesh.positions), 100.0)
+
+
+def test_several_inputs_make_frames(tmp_path: Path, glb: Path) -> None:
+    out = tmp_path / "anim.vrmesh"
+    assert run("convert", str(glb), str(glb), str(out))[0] == 0
+    assert read_vrmesh(str(out)).frame_count == 2
+
+
+def test_to_vrscene_passes_lint_and_proxy_node(tmp_path: Path, glb: Path) -> None:
+    out = tmp_path / "box.vrscene"
+    assert run("convert", str(glb), str(out))[0] == 0
+    scene = vrtools.load(out)
+    assert scene.of_type("GeomStaticMesh") and scene.of_type("Node") and scene.of_type("BRDFVRayMtl")
+    errors = [d for d in lint_file(str(out), LintConfig()).diagnostics if d.severity.value == "error"]
+    assert errors == []
+    proxy = tmp_path / "proxy.vrscene"
+    assert run("convert", str(glb), str(proxy), "--proxy-node", "box.vrmesh")[0] == 0
+    assert vrtools.load(proxy).of_type("GeomMeshFile")[0]["file"] == "box.vrmesh"
+
+
+def test_batch_into_a_folder(tmp_path: Path, glb: Path) -> None:
+    outdir = tmp_path / "out"
+    outdir.mkdir()
+    code, stdout, _ = run("convert", str(glb), str(glb.with_name("box.glb")), str(outdir), "--format", "obj")
+    assert code == 0 and (outdir / "box.obj").is_file()
+
+
+def test_vrscene_node_to_vrmesh_matches_the_source(tmp_path: Path) -> None:
+    src = CORPUS / "vrmesh" / "t.vrscene"
+    if not src.is_file():
+        pytest.skip("../shared/corpus is absent")
+    out = tmp_path / "tvs.vrmesh"
+    assert run("convert", str(src), str(out))[0] == 0
+    ours = read_vrmesh(str(out)).mesh()
+    theirs = read_vrmesh(str(CORPUS / "vrmesh" / "tvs.vrmesh")).mesh()
+    assert ours.triangle_count == theirs.triangle_count
+    assert [c.name for c in ours.channels] == [c.name for c in theirs.channels]
+    assert sorted(set(ours.material_ids.tolist())) == sorted(set(theirs.material_ids.tolist())) == [3, 4]
+
+
+def test_bad_input_is_exit_2_with_no_output(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.glb"
+    bad.write_bytes(b"glTF\x02\x00\x00\x00garbage")
+    out = tmp_path / "x.vrmesh"
+    code, _, err = run("convert", str(bad), str(out))
+    assert code == 2 and err.startswith(str(bad)) and "Traceback" not in err
+    assert not out.exists() and list(tmp_path.iterdir()) == [bad]
+    code, _, err = run("convert", str(tmp_path / "missing.obj"), str(out))
+    assert code == 2 and "file does not exist" in err
+    code, _, err = run("convert", str(bad), str(tmp_path / "x.fbx"))
+    assert code == 2 and "unknown output format '.fbx'" in err
+    assert run("convert", str(bad))[0] == 2   # no output given
