@@ -254,6 +254,8 @@ def _convert_one(job: tuple[list[str], str, Any]) -> Any:
 @click.option("--flip-normals", is_flag=True, help="Turn the mesh inside out (winding and normals).")
 @click.option("--weld", type=float, help="Merge vertices closer than this (0 merges exact duplicates).")
 @click.option("--unwrap", is_flag=True, help="Add a UV channel made by xatlas.")
+@click.option("--clean", is_flag=True, help="Drop duplicate triangles (degenerate ones are always dropped).")
+@click.option("--append", is_flag=True, help="Add the frames to an existing .vrmesh (ply2vrmesh -append).")
 @click.option("--unwrap-max-faces", type=int, default=2_000_000, show_default=True)
 @click.option("--faces-per-voxel", type=int, default=10000, show_default=True)
 @click.option("--preview-faces", type=int, default=9973, show_default=True)
@@ -271,7 +273,7 @@ def _convert_one(job: tuple[list[str], str, Any]) -> Any:
 @handle_errors
 def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: str | None, flip: str | None,
             scale: float, meters_per_unit: float | None, smooth_angle: float | None, flip_normals: bool,
-            weld: float | None, unwrap: bool, unwrap_max_faces: int, faces_per_voxel: int, preview_faces: int,
+            weld: float | None, unwrap: bool, clean: bool, append: bool, unwrap_max_faces: int, faces_per_voxel: int, preview_faces: int,
             preview_type: str, node: str | None, apply_transform: bool, per_node: bool, no_nodes: bool,
             proxy_node: str | None, out_format: str, jobs: int, quiet: bool) -> None:
     """Convert meshes: IN... OUT. OBJ, PLY, glTF/GLB, USD, .vrscene and .vrmesh in; .vrmesh,
@@ -284,7 +286,7 @@ def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: 
                              unwrap_max_faces=unwrap_max_faces, faces_per_voxel=faces_per_voxel,
                              preview_faces=preview_faces, preview_type=preview_type, node=node,
                              apply_transform=apply_transform, per_node=per_node, scene_nodes=not no_nodes,
-                             proxy_node=proxy_node)
+                             proxy_node=proxy_node, clean=clean, append=append)
     if info_only:
         for path in _mesh_inputs(paths):
             if path.lower().endswith(".vrmesh"):

@@ -52,10 +52,24 @@ def test_unwrap_up_axis_and_scale(tmp_path: Path, glb: Path) -> None:
     np.testing.assert_allclose(np.abs(mesh.positions), 100.0)
 
 
-def test_several_inputs_make_frames(tmp_path: Path, glb: Path) -> None:
+def test_several_inputs_make_frames_and_append_adds_more(tmp_path: Path, glb: Path) -> None:
     out = tmp_path / "anim.vrmesh"
     assert run("convert", str(glb), str(glb), str(out))[0] == 0
     assert read_vrmesh(str(out)).frame_count == 2
+    code, stdout, _ = run("convert", str(glb), str(out), "--append")
+    assert code == 0 and "append: 2 frame(s) kept, 1 added" in stdout
+    assert read_vrmesh(str(out)).frame_count == 3
+
+
+def test_clean_drops_duplicate_triangles(tmp_path: Path) -> None:
+    text = ("GeomStaticMesh m {\n  vertices=ListVector(Vector(0,0,0), Vector(1,0,0), Vector(0,1,0));\n"
+            "  faces=ListInt(0,1,2, 1,2,0, 0,2,1);\n}\n")
+    src = tmp_path / "dup.vrscene"
+    src.write_text(text)
+    out = tmp_path / "dup.vrmesh"
+    code, stdout, _ = run("convert", str(src), str(out), "--clean")
+    assert code == 0 and "clean: dropped 1 duplicate triangle(s)" in stdout
+    assert read_vrmesh(str(out)).mesh().triangle_count == 2   # the reversed one is a different face
 
 
 def test_to_vrscene_passes_lint_and_proxy_node(tmp_path: Path, glb: Path) -> None:

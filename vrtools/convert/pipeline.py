@@ -41,6 +41,8 @@ class ConvertOptions:
     scene_nodes: bool = True                # .vrscene output: Node + materials around the mesh
     proxy_node: str | None = None           # .vrscene output: a GeomMeshFile pointing at this .vrmesh
     frame: int = 0                          # which frame of a .vrmesh input
+    clean: bool = False                     # drop duplicate triangles
+    append: bool = False                    # -append: add the frames to an existing .vrmesh
 
 
 @dataclass
@@ -128,6 +130,10 @@ def process(mesh: MeshData, o: ConvertOptions, notes: list[str]) -> tuple[TriMes
     if o.flip_normals:
         P.flip_normals(mesh)
     tri, report = triangulate(mesh)
+    if o.clean:
+        removed = P.remove_duplicate_faces(tri)
+        if removed:
+            notes.append(f"clean: dropped {removed} duplicate triangle(s)")
     if report.degenerate:
         notes.append(f"dropped {report.degenerate} degenerate polygon(s)")
     if o.unwrap:
@@ -157,6 +163,8 @@ def convert(inputs: list[str], output: str, options: ConvertOptions | None = Non
     for path in inputs:
         if os.path.abspath(path) == os.path.abspath(output):
             raise MeshError("the output would overwrite the input", output)
+    if o.append and ext != ".vrmesh":
+        raise MeshError("--append works on .vrmesh outputs only", output)
     notes: list[str] = []
     frames: list[TriMesh] = []
     for path in inputs:
@@ -171,7 +179,11 @@ def convert(inputs: list[str], output: str, options: ConvertOptions | None = Non
     first = frames[0]
     voxels = None
     if ext == ".vrmesh":
-        from .vrmesh import write_vrmesh
+        from .vrmesh import read_vrmesh, write_vrmesh
+        if o.append and os.path.isfile(output):
+            old = read_vrmesh(output)
+            frames = [old.mesh(i) for i in range(old.frame_count)] + frames
+            notes.append(f"append: {old.frame_count} frame(s) kept, {len(frames) - old.frame_count} added")
         info = write_vrmesh(output, frames, faces_per_voxel=o.faces_per_voxel, preview_faces=o.preview_faces,
                             preview_type=o.preview_type, exporter_info=f"vrtool convert {' '.join(inputs)}")
         voxels = int(info.get("voxels", 0)) if isinstance(info, dict) else None

@@ -162,3 +162,24 @@ def unwrap(tri: TriMesh, *, max_faces: int = 2_000_000, name: str = "unwrap") ->
     channel = MapChannel(name, values, indices.astype(np.int32).reshape(-1, 3))
     tri.channels.append(channel)
     return channel
+
+
+def remove_duplicate_faces(tri: TriMesh) -> int:
+    """Drop triangles that repeat another's three vertices (in any rotation, same winding);
+    returns how many went. Per-triangle and per-corner data follow."""
+    f = tri.faces.astype(np.int64)
+    roll = np.argmin(f, axis=1)
+    canon = np.take_along_axis(f, (roll[:, None] + np.arange(3)) % 3, axis=1)
+    _, first = np.unique(canon, axis=0, return_index=True)
+    keep = np.zeros(len(f), dtype=bool)
+    keep[first] = True
+    removed = int((~keep).sum())
+    if removed:
+        tri.faces = tri.faces[keep]
+        for name in ("normal_faces", "material_ids", "smoothing_groups", "edge_visibility", "source_faces"):
+            value = getattr(tri, name)
+            if value is not None:
+                setattr(tri, name, value[keep])
+        for ch in tri.channels:
+            ch.corners = ch.corners[keep]
+    return removed
