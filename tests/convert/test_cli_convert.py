@@ -116,3 +116,21 @@ def test_bad_input_is_exit_2_with_no_output(tmp_path: Path) -> None:
     code, _, err = run("convert", str(bad), str(tmp_path / "x.fbx"))
     assert code == 2 and "unknown output format '.fbx'" in err
     assert run("convert", str(bad))[0] == 2   # no output given
+
+
+def test_obj_materials_become_brdfvraymtl_with_textures(tmp_path: Path) -> None:
+    (tmp_path / "m.mtl").write_text("newmtl red\nKd 0.8 0.1 0.1\nnewmtl wood\nKd 1 1 1\nmap_Kd wood.png\n")
+    (tmp_path / "wood.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    (tmp_path / "two.obj").write_text(
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+        "usemtl red\nf 1/1 2/2 3/3\nusemtl wood\nf 1/1 3/3 4/4\n")
+    out = tmp_path / "two.vrscene"
+    assert run("convert", str(tmp_path / "two.obj"), str(out))[0] == 0
+    scene = vrtools.load(out)
+    brdfs = {p.name: p for p in scene.of_type("BRDFVRayMtl")}
+    assert brdfs["red@brdf"]["diffuse"] == vrtools.Color(0.8, 0.1, 0.1)
+    assert brdfs["wood@brdf"]["diffuse"] == vrtools.PluginRef("wood@tex")
+    assert scene["wood@bitmap"]["file"].endswith("wood.png") and scene["wood@bitmap"]["color_space"] == 2
+    assert scene.of_type("MtlMulti")[0]["ids_list"].tolist() == [0, 1]
+    errors = [d for d in lint_file(str(out), LintConfig()).diagnostics if d.severity.value == "error"]
+    assert errors == [], errors

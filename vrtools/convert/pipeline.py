@@ -95,6 +95,27 @@ def read_meshes(path: str, options: ConvertOptions | None = None) -> list[list[M
     raise MeshError(f"unknown input format '{ext}': expected one of {', '.join(READ_EXTENSIONS)}", path)
 
 
+def source_materials(path: str) -> list:
+    """What the source says about its materials (OBJ .mtl, glTF PBR), as vrscene MaterialInfo."""
+    from .vrscene_io import MaterialInfo
+    ext = Path(path).suffix.lower()
+    out: list[MaterialInfo] = []
+    if ext == ".obj":
+        from .readers.obj import load_obj
+        for m in load_obj(path).materials:
+            rough = None if m.shininess is None else float(1.0 - min(max(m.shininess, 0.0), 1000.0) / 1000.0)
+            tex = m.diffuse_map_path
+            out.append(MaterialInfo(m.name, tuple(m.diffuse) if m.diffuse else (0.5, 0.5, 0.5), rough, None,
+                                    str(tex) if tex is not None else None))
+    elif ext in (".gltf", ".glb"):
+        from .readers.gltf import read_gltf_materials
+        for m in read_gltf_materials(path):
+            tex = m.base_color_texture
+            out.append(MaterialInfo(m.name, tuple(m.base_color_factor[:3]), m.roughness_factor, m.metallic_factor,
+                                    str(tex.path) if tex is not None and getattr(tex, "path", None) else None))
+    return out
+
+
 def _tri_to_mesh(tri: TriMesh, path: str) -> MeshData:
     """A triangle mesh (from a .vrmesh) as MeshData, so it runs through the same pipeline."""
     from .mesh import MapChannel
@@ -189,7 +210,8 @@ def convert(inputs: list[str], output: str, options: ConvertOptions | None = Non
         voxels = int(info.get("voxels", 0)) if isinstance(info, dict) else None
     elif ext == ".vrscene":
         from .vrscene_io import write_vrscene
-        write_vrscene(output, frames[:1], nodes=o.scene_nodes, proxy_file=o.proxy_node)
+        materials = [m for path in inputs for m in source_materials(path)]
+        write_vrscene(output, frames[:1], nodes=o.scene_nodes, proxy_file=o.proxy_node, materials=materials)
         if len(frames) > 1:
             notes.append("a .vrscene gets the first frame only")
     else:

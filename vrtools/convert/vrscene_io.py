@@ -198,6 +198,12 @@ def build_scene(meshes: Iterable[TriMesh], *, nodes: bool = True, materials: lis
             label = names[i] if 0 <= i < len(names) else f"Shader {i}"
             info = next((m for m in mats if m.name == label), MaterialInfo(label))
             brdf_params: dict[str, Any] = {"diffuse": _color(info.base_color), "fresnel": 1}
+            if info.texture:
+                bitmap = scene.add("BitmapBuffer", unique(f"{_safe_name(label)}@bitmap"),
+                                   {"file": info.texture.replace(os.sep, "/"), "color_space": 2})
+                uvw = scene.add("UVWGenChannel", unique(f"{_safe_name(label)}@uvw"), {"uvw_channel": 1})
+                brdf_params["diffuse"] = scene.add("TexBitmap", unique(f"{_safe_name(label)}@tex"),
+                                                   {"bitmap": bitmap, "uvwgen": uvw})
             if info.roughness is not None:
                 brdf_params["reflect_glossiness"] = float(max(0.0, min(1.0, 1.0 - info.roughness)))
                 brdf_params["reflect"] = _color((1.0, 1.0, 1.0))
