@@ -1,0 +1,106 @@
+"""Time against error for vrtools.render on the Cornell box (fixtures/render/cornell.vrscene),
+against Mitsuba 3 (scalar_rgb, and llvm_ad_rgb when LLVM is available) at the same sample counts.
+
+The reference is Mitsuba at --ref-spp (box filter, black non-reflecting light surface, unbounded
+depth). Reports wall time, RMSE, RMSE without the light's edge pixels, relMSE, the image mean
+against the reference mean (bias), and Mrays/s for ours.
+
+    .venv/bin/python bench/render.py [--spp 4 16 64] [--ref-spp 1024] [--variants scalar_rgb]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+import vrtools  # noqa: E402
+from vrtools.render import render_scene  # noqa: E402
+
+SCENE = os.path.join(ROOT, "fixtures", "render", "cornell.vrscene")
+
+
+def mitsuba_scene(mi, spp: int, seed: int = 0) -> dict:
+    d = mi.cornell_box()
+    d["sensor"]["film"]["rfilter"] = {"type": "box"}
+    d["sensor"]["sampler"] = {"type": "independent", "sample_count": spp, "seed": seed}
+    d["integrator"] = {"type": "path", "max_depth": -1}
+    d["black"] = {"type": "diffuse", "reflectance": {"type": "rgb", "value": [0.0, 0.0, 0.0]}}
+    d["light"]["bsdf"] = {"type": "ref", "id": "black"}
+    return d
+
+
+def render_mitsuba(variant: str, spp: int, seed: int = 0) -> tuple[np.ndarray, float]:
+    import mitsuba as mi
+    mi.set_variant(variant)
+    scene = mi.load_dict(mitsuba_scene(mi, spp, seed))
+    t0 = time.perf_counter()
+    img = np.array(mi.render(scene, spp=spp, seed=seed))
+    return img[..., :3].astype(np.float64), time.perf_counter() - t0
+
+
+def metrics(img: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> tuple[float, float, float]:
+    err = (img - ref) ** 2
+    rmse = float(np.sqrt(err.mean()))
+    rmse_m = float(np.sqrt(err[mask].mean()))
+    rel = float((err / (ref ** 2 + 0.01)).mean())
+    return rmse, rmse_m, rel
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--spp", type=int, nargs="+", default=[4, 16, 64])
+    ap.add_argument("--ref-spp", type=int, default=1024)
+    ap.add_argument("--variants", nargs="*", default=["scalar_rgb"])
+    args = ap.parse_args()
+    ref, t_ref = render_mitsuba(args.variants[0] if args.variants else "scalar_rgb", args.ref_spp, seed=12345)
+    # the light's edge pixels dominate the squared error: also report RMSE without them
+    lum = ref.mean(axis=2)
+    light = lum > 5.0
+    edge = np.zeros_like(light)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            edge |= np.roll(np.roll(light, dy, 0), dx, 1)
+    mask = ~edge
+    print(f"reference: Mitsuba {args.variants[0] if args.variants else 'scalar_rgb'} {args.ref_spp} spp, "
+          f"{t_ref:.1f} s, mean {ref.mean():.5f} (masked {mask.mean() * 100:.1f}% of pixels kept)")
+    print(f"{'renderer':<22}{'spp':>6}{'time s':>9}{'RMSE':>10}{'RMSE mask':>11}{'relMSE':>10}{'mean/ref':>10}{'Mrays/s':>9}")
+    rows = []
+    scene = vrtools.load(SCENE)
+    for spp in args.spp:
+        res = render_scene(scene, spp=spp, seed=1)
+        s = res.summary
+        img = res.image
+        r = metrics(img, ref, mask)
+        rows.append(("ours", spp, s.time_s, *r))
+        print(f"{'vrtools.render':<22}{spp:>6}{s.time_s:>9.2f}{r[0]:>10.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
+              f"{img.mean() / ref.mean():>10.4f}{s.mrays_per_s:>9.2f}")
+    for variant in args.variants:
+        for spp in args.spp:
+            img, t = render_mitsuba(variant, spp, seed=7)
+            r = metrics(img, ref, mask)
+            rows.append((variant, spp, t, *r))
+            print(f"{'mitsuba ' + variant:<22}{spp:>6}{t:>9.2f}{r[0]:>10.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
+                  f"{img.mean() / ref.mean():>10.4f}{'':>9}")
+    # equal-time ratio: interpolate log RMSE against log time for each renderer
+    ours = [(t, e) for n, _, t, e, *_ in rows if n == "ours"]
+    for variant in args.variants:
+        theirs = [(t, e) for n, _, t, e, *_ in rows if n == variant]
+        lt, le = np.log([t for t, _ in theirs]), np.log([e for _, e in theirs])
+        slope, icpt = np.polyfit(lt, le, 1)
+        for t, e in ours:
+            print(f"equal time {t:.2f} s: our RMSE / Mitsuba {variant} RMSE = {e / np.exp(icpt + slope * np.log(t)):.2f}")
+    # converged mean: ours at the largest spp against the reference
+    big = render_scene(scene, spp=max(args.spp), seed=99).image
+    print(f"bias check: our mean / Mitsuba reference mean = {big.mean() / ref.mean():.4f} (per channel "
+          f"{np.round(big.mean(axis=(0, 1)) / ref.mean(axis=(0, 1)), 4).tolist()})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,165 @@
+"""Numerics and plumbing: Fresnel, GGX sampling, scale invariance, reproducibility, warnings, CLI entry."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+
+import numpy as np
+import pytest
+
+import vrtools
+from vrtools import Color, PluginRef, Transform
+from vrtools.render import cli_render, render_scene
+from vrtools.render.bsdf import cosine_sample, fresnel_dielectric, ggx_d, ggx_sample_h
+
+from .scenes import add_mesh, base, color, plane
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def _cornell():
+    spec = importlib.util.spec_from_file_location("make_cornell", os.path.join(ROOT, "fixtures/render/make_cornell.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_fresnel_normal_grazing_brewster_tir():
+    n = 1.5
+    assert fresnel_dielectric(np.array([1.0]), np.array([n]))[0] == pytest.approx(((n - 1) / (n + 1)) ** 2, rel=1e-12)
+    assert fresnel_dielectric(np.array([1e-9]), np.array([n]))[0] == pytest.approx(1.0, abs=1e-6)
+    tb = np.arctan(n)  # Brewster: p-polarised reflectance vanishes, F = Rs / 2
+    ti = np.arcsin(np.sin(tb) / n)
+    rs = ((np.cos(tb) - n * np.cos(ti)) / (np.cos(tb) + n * np.cos(ti))) ** 2
+    assert fresnel_dielectric(np.array([np.cos(tb)]), np.array([n]))[0] == pytest.approx(rs / 2, rel=1e-9)
+    # from inside: total internal reflection beyond the critical angle
+    crit = np.arcsin(1 / n)
+    assert fresnel_dielectric(np.array([np.cos(crit + 0.01)]), np.array([1 / n]))[0] == 1.0
+    assert fresnel_dielectric(np.array([np.cos(crit - 0.01)]), np.array([1 / n]))[0] < 1.0
+
+
+def _chi2_stat(cos_samples, pdf_cos, bins=40):
+    """Chi-square of cos(theta) samples against a pdf over cos(theta) (azimuth is uniform by construction)."""
+    edges = np.linspace(0, 1, bins + 1)
+    obs, _ = np.histogram(cos_samples, edges)
+    fine = np.linspace(0, 1, bins * 4096 + 1)
+    mid = 0.5 * (fine[1:] + fine[:-1])
+    exp = (pdf_cos(mid) * np.diff(fine)).reshape(bins, 4096).sum(axis=1) * len(cos_samples)
+    keep = exp > 5
+    return float((((obs - exp) ** 2) / exp)[keep].sum()), int(keep.sum()) - 1
+
+
+@pytest.mark.parametrize("alpha", [None, 0.05, 0.3, 0.8])
+def test_chi2_sampling_cosine_and_ggx(alpha):
+    rng = np.random.default_rng(11)
+    n = 400_000
+    u1, u2 = rng.random(n), rng.random(n)
+    if alpha is None:
+        c = cosine_sample(u1, u2)[:, 2]
+        pdf = lambda x: 2 * x                                # cos-weighted: p(cos) = 2 cos
+    else:
+        a = np.full(n, alpha)
+        c = ggx_sample_h(u1, u2, a)[:, 2]
+        pdf = lambda x: ggx_d(x, np.full_like(x, alpha)) * x * 2 * np.pi   # D cos dOmega, dOmega = 2 pi dcos
+    stat, dof = _chi2_stat(c, pdf)
+    # Wilson-Hilferty: chi2 quantile at p = 1e-4 (z = 3.72)
+    crit = dof * (1 - 2 / (9 * dof) + 3.72 * np.sqrt(2 / (9 * dof))) ** 3
+    assert stat < crit, (stat, crit, dof)
+
+
+def test_scale_invariance_no_nan_no_leaks():
+    mk = _cornell()
+    ref = render_scene(mk.build(width=32, height=32), spp=16, seed=3)
+    for scale, off in ((1e-3, (0, 0, 0)), (1e5, (0, 0, 0)), (1.0, (1e5, -3e4, 2e5)), (1e-3, (1e3, 0, 0))):
+        res = render_scene(mk.build(scale=scale, offset=off, width=32, height=32), spp=16, seed=3)
+        assert res.summary.nonfinite == 0 and np.isfinite(res.image).all()
+        # the same camera rays and random numbers: equal up to float round-off driven path changes
+        diff = abs(res.image.mean() - ref.image.mean()) / ref.image.mean()
+        assert diff < 0.02, (scale, off, diff)
+
+
+def test_camera_1e6_away():
+    mk = _cornell()
+    fov0 = np.radians(39.3077)
+    means = []
+    for dist in (1e3, 1e6):
+        s = mk.build(width=32, height=32)
+        s["camera"]["transform"] = Transform(np.eye(3), (0, 0, dist))
+        s["camera"]["fov"] = float(2 * np.arctan(np.tan(fov0 / 2) * 3.9 / dist))
+        res = render_scene(s, spp=16, seed=5)
+        assert res.summary.nonfinite == 0 and res.image.max() > 0
+        means.append(res.image.mean())
+    assert abs(means[0] - means[1]) / means[0] < 0.03, means
+
+
+def test_reproducible_with_seed():
+    mk = _cornell()
+    a = render_scene(mk.build(width=16, height=16), spp=4, seed=9).image
+    b = render_scene(mk.build(width=16, height=16), spp=4, seed=9).image
+    c = render_scene(mk.build(width=16, height=16), spp=4, seed=10).image
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_degenerate_and_sliver_triangles_no_nan():
+    s = base(16, 16, cam=Transform(np.eye(3), (0, 0, 3)))
+    v, f = plane(2.0)
+    add_mesh(s, "floor", v, f, "BRDFDiffuse", {"color": color(0.8)}, Transform(np.eye(3), (0, 0, -1)))
+    v2 = np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 0, 0], [1, 1e-7, 0], [1, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 0]],
+                  np.float32)
+    add_mesh(s, "junk", v2, np.arange(9), "BRDFVRayMtl", {"reflect": color(1.0), "reflect_glossiness": 0.7})
+    s.add("LightOmni", "L", {"transform": Transform(np.eye(3), (0, 0, 2)), "intensity": 5.0})
+    res = render_scene(s, spp=8, seed=0)
+    assert res.summary.nonfinite == 0 and np.isfinite(res.image).all() and res.image.max() > 0
+
+
+def test_unknown_material_warns_and_invisible_payload_not_read():
+    s = base(8, 8, cam=Transform(np.eye(3), (0, 0, 3)))
+    v, f = plane(2.0)
+    add_mesh(s, "floor", v, f, "BRDFCarPaint", {}, Transform(np.eye(3), (0, 0, -1)))
+    s.add("GeomStaticMesh", "broken", {"vertices": vrtools.TypedList("ListVector", np.zeros((1, 3), np.float32)),
+                                       "faces": vrtools.TypedList("ListInt", np.array([0, 5, 9], np.int32))})
+    s.add("Node", "hidden", {"geometry": PluginRef("broken"), "visible": 0})
+    s.add("LightDome", "dome", {"color": Color(1, 1, 1)})
+    res = render_scene(s, spp=2, seed=0)
+    msgs = " | ".join(res.summary.warnings)
+    assert "BRDFCarPaint floor_brdf" in msgs and "grey diffuse" in msgs
+    assert "broken" not in msgs
+
+
+def test_cli_render_writes_png_and_exr(tmp_path):
+    mk = _cornell()
+    scene_path = tmp_path / "c.vrscene"
+    vrtools.dump(mk.build(width=24, height=24), str(scene_path))
+    import OpenImageIO as oiio
+    for name in ("o.png", "o.exr"):
+        out = tmp_path / name
+        summ = cli_render(str(scene_path), str(out), spp=2, time_limit=None, noise_threshold=None, width=None,
+                          height=None, region=None, camera=None, seed=1, quiet=True)
+        assert out.exists() and summ.width == 24 and summ.spp == 2
+        line = summ.line()
+        assert "24x24" in line and "2 spp" in line and "Mrays/s" in line and "warning" in line
+        img = oiio.ImageBuf(str(out))
+        assert img.spec().width == 24
+    # region + noise threshold + size override
+    summ = cli_render(str(scene_path), str(tmp_path / "r.exr"), spp=64, time_limit=None, noise_threshold=0.5,
+                      width=16, height=16, region=(4, 4, 12, 12), camera="camera", seed=0, quiet=True)
+    assert summ.stopped_by == "noise" and summ.spp < 64 and summ.width == 16
+    with pytest.raises(ValueError):
+        cli_render(str(scene_path), str(tmp_path / "x.png"), spp=1, time_limit=None, noise_threshold=None,
+                   width=None, height=None, region=None, camera="nope", seed=0, quiet=True)
+
+
+def test_vrtool_render_cli_writes_png_and_prints_the_summary(tmp_path) -> None:
+    from click.testing import CliRunner
+    from vrtools.cli import main
+    from ..conftest import FIXTURES
+    out = tmp_path / "c.png"
+    r = CliRunner().invoke(main, ["render", str(FIXTURES / "render" / "cornell.vrscene"), "-o", str(out),
+                                  "--spp", "2", "--width", "32", "--height", "32", "-q"])
+    assert r.exit_code == 0, r.output
+    assert r.stdout.startswith("render: 32x32, 2 spp,") and out.stat().st_size > 0
+    bad = CliRunner().invoke(main, ["render", str(FIXTURES / "render" / "cornell.vrscene"), "-o", str(out),
+                                    "--camera", "nope", "-q"])
+    assert bad.exit_code == 2 and "nope" in bad.stderr
