@@ -175,19 +175,21 @@ def triangulate(mesh: MeshData) -> tuple[TriMesh, TriangulationReport]:
     gc = np.concatenate(corner_rows).astype(np.int64)            # (T, 3) global corner slots
     src = np.concatenate(face_rows).astype(np.int64)
     vis = np.concatenate(vis_rows).astype(np.int32)
-    order = np.argsort(src, kind="stable")                        # keep the source's face order
-    gc, src, vis = gc[order], src[order], vis[order]
+    if len(corner_rows) > 1:                                      # keep the source's face order
+        order = np.argsort(src, kind="stable")
+        gc, src, vis = gc[order], src[order], vis[order]
 
     faces = mesh.corners[gc].astype(np.int32)
     # drop triangles that collapsed (repeated vertex or zero area), e.g. from degenerate quads
     p = pos[faces]
     area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
-    scale = float(np.ptp(pos, axis=0).max()) or 1.0
+    scale = float((pos.max(axis=0) - pos.min(axis=0)).max()) or 1.0
     alive = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0]) \
         & (area2 > 1e-12 * scale * scale)
-    dead_polys = np.setdiff1d(np.unique(src[~alive]), np.unique(src[alive]))
-    report.degenerate += int(dead_polys.size)
-    gc, src, vis, faces = gc[alive], src[alive], vis[alive], faces[alive]
+    if not alive.all():
+        dead_polys = np.setdiff1d(np.unique(src[~alive]), np.unique(src[alive]))
+        report.degenerate += int(dead_polys.size)
+        gc, src, vis, faces = gc[alive], src[alive], vis[alive], faces[alive]
     if faces.shape[0] == 0:
         raise MeshError("no triangles left after triangulation (every face is degenerate)", mesh.source)
 
