@@ -20,6 +20,7 @@ demo: $(STAMP)
 	$(BIN)/vrtool schema RenderView
 	$(BIN)/vrtool lint --exit-zero --statistics fixtures/scenes/valid
 	$(BIN)/vrtool lint --exit-zero fixtures/scenes/valid/payloads.vrscene
+	$(BIN)/vrtool demo vrtool_demo
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

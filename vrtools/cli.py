@@ -355,6 +355,17 @@ def render(scene: str, output: str, spp: int | None, time_limit: float | None, n
     click.echo(summary.line())
 
 
+@main.command()
+@click.argument("folder", required=False, type=click.Path(file_okay=False))
+@click.option("--spp", type=click.IntRange(1), default=16, show_default=True)
+@handle_errors
+def demo(folder: str | None, spp: int) -> None:
+    """Run the toolchain on a mesh it makes itself: OBJ -> .vrmesh -> scene -> lint -> render.
+    Files go to FOLDER (default ./vrtool_demo)."""
+    from .demo import run_demo
+    run_demo(folder, spp=spp, echo=click.echo)
+
+
 def _codes(values: tuple[str, ...]) -> list[str]:
     return [c.strip() for v in values for c in v.split(",") if c.strip()]
 

@@ -101,8 +101,8 @@ def source_materials(path: str) -> list:
     ext = Path(path).suffix.lower()
     out: list[MaterialInfo] = []
     if ext == ".obj":
-        from .readers.obj import load_obj
-        for m in load_obj(path).materials:
+        from .readers.obj import read_obj_materials
+        for m in read_obj_materials(path):
             rough = None if m.shininess is None else float(1.0 - min(max(m.shininess, 0.0), 1000.0) / 1000.0)
             tex = m.diffuse_map_path
             out.append(MaterialInfo(m.name, tuple(m.diffuse) if m.diffuse else (0.5, 0.5, 0.5), rough, None,
