@@ -145,10 +145,21 @@ def _xform(plugin: Any, name: str = "transform") -> np.ndarray:
 
 
 class _MaterialCompiler:
-    def __init__(self, scene: Scene, w: Warnings) -> None:
+    def __init__(self, scene: Scene, w: Warnings, base_dir: str = ".") -> None:
+        from .textures import TextureEvaluator
         self.scene, self.w, self.m = scene, w, Materials()
+        self.tex = TextureEvaluator(scene, w.add, base_dir)
         self.cache: dict[str, Any] = {}
         self.default_id: int | None = None
+
+    def _color(self, p: Any, name: str, w: Warnings, fallback: Any = GREY) -> np.ndarray:
+        """A colour parameter; a texture reference is evaluated to a constant where possible."""
+        val = _v(p, name)
+        if isinstance(val, (PluginRef, OutputRef)):
+            c = self.tex.color(val)
+            if c is not None:
+                return c
+        return _color(p, name, w, fallback)
 
     def default(self) -> int:
         if self.default_id is None:
@@ -198,17 +209,21 @@ class _MaterialCompiler:
             w.add(f"BRDFLayered {p.name}: layer blending is not supported; rendering only its first BRDF")
             return self.resolve(brdfs[0], depth + 1) if brdfs else self.default()
         if t == "BRDFDiffuse":
-            tr = _color(p, "transparency", w, (0, 0, 0))
+            tr = self._color(p, "transparency", w, (0, 0, 0))
             if tr.max() > 0:
                 w.add(f"BRDFDiffuse {p.name}: transparency is ignored (rendered opaque)")
-            return self.m.add(p.name, diffuse=_color(p, "color", w))
+            if p.get("color_tex", None) is not None:   # Maya exports put the colour here
+                diffuse = self._color(p, "color_tex", w) * _float(p, "color_tex_mult", w, 1.0)
+            else:
+                diffuse = self._color(p, "color", w)
+            return self.m.add(p.name, diffuse=diffuse)
         if t == "BRDFMirror":
-            return self.m.add(p.name, reflect=_color(p, "color", w, (1, 1, 1)))
+            return self.m.add(p.name, reflect=self._color(p, "color", w, (1, 1, 1)))
         if t == "BRDFGlass":
-            return self.m.add(p.name, reflect=(1, 1, 1), fresnel=True, refract=_color(p, "color", w, (1, 1, 1)),
+            return self.m.add(p.name, reflect=(1, 1, 1), fresnel=True, refract=self._color(p, "color", w, (1, 1, 1)),
                               fresnel_ior=_float(p, "ior", w, 1.55), refract_ior=_float(p, "ior", w, 1.55))
         if t == "BRDFLight":
-            c = _color(p, "color", w, (0, 0, 0)) * _float(p, "colorMultiplier", w, 1.0)
+            c = self._color(p, "color", w, (0, 0, 0)) * _float(p, "colorMultiplier", w, 1.0)
             w.add(f"BRDFLight {p.name}: emission is found only by camera/BSDF rays (not light-sampled)")
             return self.m.add(p.name, emission=c)
         if t == "BRDFVRayMtl":
@@ -217,9 +232,9 @@ class _MaterialCompiler:
 
     def _vraymtl(self, p: Any) -> int:
         w = self.w
-        diffuse = _color(p, "diffuse", w)
-        reflect = _color(p, "reflect", w, (0, 0, 0))
-        refract = _color(p, "refract", w, (0, 0, 0))
+        diffuse = self._color(p, "diffuse", w)
+        reflect = self._color(p, "reflect", w, (0, 0, 0))
+        refract = self._color(p, "refract", w, (0, 0, 0))
         gloss = _float(p, "reflect_glossiness", w, 1.0)
         rough = gloss if int(_float(p, "option_use_roughness", w, 0)) else 1.0 - gloss
         ior = _float(p, "refract_ior", w, 1.6)
@@ -231,7 +246,7 @@ class _MaterialCompiler:
                 w.add(f"BRDFVRayMtl {p.name}: brdf_type {bt} rendered as GGX (type 4)")
         if refract.max() > 0 and _float(p, "refract_glossiness", w, 1.0) < 1.0:
             w.add(f"BRDFVRayMtl {p.name}: glossy refraction rendered as sharp refraction")
-        if refract.max() > 0 and not np.allclose(_color(p, "fog_color", w, (1, 1, 1)), 1.0):
+        if refract.max() > 0 and not np.allclose(self._color(p, "fog_color", w, (1, 1, 1)), 1.0):
             w.add(f"BRDFVRayMtl {p.name}: fog_color absorption is ignored")
         if _float(p, "opacity", w, 1.0) < 1.0:
             w.add(f"BRDFVRayMtl {p.name}: opacity < 1 is ignored (rendered opaque)")
@@ -298,8 +313,8 @@ def _lights(scene: Scene, w: Warnings, up: np.ndarray) -> list[LightDesc]:
     out: list[LightDesc] = []
     kinds = {"LightOmni": "omni", "LightOmniMax": "omni", "LightSpot": "spot", "LightSpotMax": "spot",
              "LightDirect": "direct", "LightDirectMax": "direct", "LightRectangle": "rect",
-             "LightSphere": "sphere", "LightDome": "dome"}
-    unsupported = ("LightAmbient", "LightIES", "LightMesh", "SunLight", "LightAmbientMax", "LightIESMax")
+             "LightSphere": "sphere", "LightDome": "dome", "SunLight": "direct"}
+    unsupported = ("LightAmbient", "LightIES", "LightMesh", "LightAmbientMax", "LightIESMax")
     for p in scene.of_type(*unsupported):
         w.add(f"{p.type} {p.name}: light type not supported; it does not light the scene")
     for p in scene.of_type(*kinds):
@@ -314,7 +329,12 @@ def _lights(scene: Scene, w: Warnings, up: np.ndarray) -> list[LightDesc]:
         if not int(_float(p, "shadows", w, 1)):
             w.add(f"{p.type} {p.name}: shadows=0 is ignored (shadows are cast)")
         m = _xform(p)
-        col = _color(p, "color", w, (1, 1, 1)) * _float(p, "intensity", w, 1.0)
+        if p.type == "SunLight":
+            col = _color(p, "filter_color", w, (1, 1, 1)) * _float(p, "intensity_multiplier", w, 1.0)
+            w.add(f"SunLight {p.name}: approximated as a directional light of filter_color x "
+                  "intensity_multiplier (no sun-disk, sky or atmosphere model)")
+        else:
+            col = _color(p, "color", w, (1, 1, 1)) * _float(p, "intensity", w, 1.0)
         d = LightDesc(kind, p.name, col, position=m[:3, 3].copy())
         if kind in ("omni", "spot"):
             d.decay = _float(p, "decay", w, 2.0)
@@ -384,6 +404,11 @@ def _pick_camera(scene: Scene, name: str | None, w: Warnings) -> Any:
 def compile_scene(scene: Scene, *, camera: str | None = None, width: int | None = None,
                   height: int | None = None, base_dir: str = ".") -> CompiledScene:
     w = Warnings()
+    from ..schema import spec as _spec
+    for p in scene.live_plugins():
+        if _spec(p.type) is None:
+            w.add(f"{p.type} {p.label}: not a plugin vrtools knows (a lens shader or third-party "
+                  "plugin?); it is ignored")
     units = scene.of_type("SettingsUnitsInfo")
     up = np.array([0.0, 0.0, 1.0])
     if units:
@@ -410,7 +435,7 @@ def compile_scene(scene: Scene, *, camera: str | None = None, width: int | None 
     if iw <= 0 or ih <= 0:
         raise ValueError(f"bad image size {iw}x{ih}")
     # geometry
-    mc = _MaterialCompiler(scene, w)
+    mc = _MaterialCompiler(scene, w, base_dir)
     tris, mats, nss = [], [], []
     mesh_cache: dict[str, Any] = {}
     for node in scene.of_type("Node"):
