@@ -17,7 +17,7 @@ from typing import Iterator
 from ..diagnostics import Diagnostic, Severity, SourceLoc
 from ..parse.decode import key_values, references, value_kind
 from ..parse.scene import ParamEntry, Plugin, Scene
-from ..parse.syntax import VNumber
+from ..parse.syntax import VNumber, VString
 from . import overlay, types
 from .spec import ParamSpec, PluginSpec, spec, suggest_plugins
 
@@ -137,6 +137,32 @@ def _check_value(plugin: Plugin, entry: ParamEntry, ps: ParamSpec) -> Iterator[D
                             f"expected {bounds}", loc, ptr)
 
 
+_NUMERIC = frozenset({"INT", "BOOL", "FLOAT", "ENUM", "TEXTURE", "FLOAT_TEXTURE", "INT_TEXTURE"})
+
+
+def _plain_and_fine(ps: ParamSpec, text: str, node: object) -> bool:
+    """The common case decided without building anything: a number or string that is valid for
+    its parameter (no reference inside, so nothing else to check). False means: check fully."""
+    t = type(node)
+    if t is VString:
+        return ps.type == "STRING"
+    if t is not VNumber or ps.type not in _NUMERIC:
+        return False
+    lit = text[node.start:node.end]  # type: ignore[attr-defined]
+    is_float = "." in lit or "e" in lit or "E" in lit
+    v: int | float = float(lit) if is_float else int(lit)
+    ptype = ps.type
+    if ptype == "BOOL":
+        return not is_float and v in (0, 1)
+    if ptype == "ENUM":
+        return not is_float and (v in ps.enum_values or v == ps.default)
+    if ptype == "TEXTURE":
+        return True
+    if is_float and ptype in ("INT", "INT_TEXTURE"):
+        return False
+    return (ps.min is None or v >= ps.min) and (ps.max is None or v <= ps.max)
+
+
 def _enum_ok(ps: ParamSpec, value: int | float | str) -> bool:
     if value in ps.enum_values or value == ps.default:
         return True
@@ -203,6 +229,8 @@ def check(scene: Scene) -> list[Diagnostic]:
                 out.append(_diag(UNKNOWN_PARAMETER, f"unknown parameter '{entry.param.name}' for plugin "
                                  f"'{plugin.type}'{hint}", entry.loc, pointer(plugin, entry.param.name)))
             if ps is not None:
+                if _plain_and_fine(ps, entry.document.text, entry.param.value):
+                    continue
                 out.extend(_check_value(plugin, entry, ps))
             out.extend(_check_refs(scene, plugin, entry, ps, names))
     for type_name, plugins in singletons.items():
