@@ -366,6 +366,83 @@ def demo(folder: str | None, spp: int) -> None:
     run_demo(folder, spp=spp, echo=click.echo)
 
 
+@main.group()
+def assets() -> None:
+    """The files scenes reference (textures, proxies, IES profiles, #includes): list and remap."""
+
+
+@assets.command("list")
+@click.argument("scenes", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print JSON: one object per scene.")
+@click.option("--missing", "only_missing", is_flag=True, help="Only files that do not exist; exit 1 if any.")
+@handle_errors
+def assets_list(scenes: tuple[str, ...], as_json: bool, only_missing: bool) -> None:
+    """List every file SCENES reference, where, and whether it exists (resolved as V-Ray does:
+    relative to the scene's and the including file's folder, ${VAR}, VRAY_ASSETS_PATH, UDIM and
+    frame patterns)."""
+    from .assets import list_assets, load_scene, missing
+    found = 0
+    report = []
+    for path in scenes:
+        refs = list_assets(load_scene(path))
+        lost = missing(refs)
+        found += len(lost)
+        shown = lost if only_missing else refs
+        if as_json:
+            report.append({"scene": path, "assets": [r.to_dict() for r in shown], "missing": len(lost)})
+        else:
+            for r in shown:
+                click.echo(str(r))
+    if as_json:
+        click.echo(json.dumps(report, indent=2))
+    if only_missing and found:
+        sys.exit(EXIT_FINDINGS)
+
+
+@assets.command("remap")
+@click.argument("scene", type=click.Path(dir_okay=False))
+@click.option("--map", "maps", multiple=True, required=True, metavar="FROM=TO",
+              help="Rewrite the path prefix FROM to TO (repeatable; the longest FROM wins), "
+                   "e.g. --map 'Z:\\proj=/mnt/proj'.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the remapped scene here.")
+@click.option("--in-place", "in_place", is_flag=True, help="Rewrite the scene and its changed includes.")
+@click.option("--check", is_flag=True, help="Exit 1 when any asset is missing after remapping.")
+@click.option("--json", "as_json", is_flag=True, help="Print the changes (and missing assets) as JSON.")
+@handle_errors
+def assets_remap(scene: str, maps: tuple[str, ...], output: str | None, in_place: bool, check: bool,
+                 as_json: bool) -> None:
+    """Rewrite path prefixes in SCENE's file parameters and #include lines (Windows and POSIX
+    forms, either direction); nothing else in the files changes.
+
+    Without -o or --in-place nothing is written: the changes are printed.
+    """
+    from .assets import list_assets, load_scene, missing, parse_mapping, remap, write_remapped
+    if output and in_place:
+        raise click.UsageError("-o and --in-place exclude each other")
+    mappings = [parse_mapping(m) for m in maps]
+    loaded = load_scene(scene)
+    changes = remap(loaded, mappings)
+    written = write_remapped(loaded, changes, output, in_place=in_place) if output or in_place else []
+    lost = []
+    if check:  # re-read what was written (OUT's folder decides relative paths), else the scene in memory
+        target = output or (scene if in_place else None)
+        lost = missing(list_assets(load_scene(target)) if target else list_assets(loaded, changes))
+    if as_json:
+        click.echo(json.dumps({"changes": [c.to_dict() for c in changes], "written": written,
+                               "missing": [r.to_dict() for r in lost]}, indent=2))
+    else:
+        for c in changes:
+            click.echo(str(c))
+        for r in lost:
+            click.echo(str(r), err=True)
+        files = len({c.file for c in changes})
+        done = "wrote " + ", ".join(written) if written else "nothing written"
+        click.echo(f"{len(changes)} path(s) remapped in {files} file(s); {done}"
+                   + (f"; {len(lost)} asset(s) missing" if check else ""), err=True)
+    if lost:
+        sys.exit(EXIT_FINDINGS)
+
+
 def _codes(values: tuple[str, ...]) -> list[str]:
     return [c.strip() for v in values for c in v.split(",") if c.strip()]
 

@@ -8,7 +8,7 @@ import pytest
 
 from vrtools.diagnostics import Severity
 from vrtools.lint import LintConfig, lint_file, lint_text
-from vrtools.lint.rules import vr205_missing_file
+from vrtools.lint import files as lint_files
 
 from ..helpers import lint, where
 
@@ -16,7 +16,7 @@ from ..helpers import lint, where
 @pytest.fixture(autouse=True)
 def _no_asset_path(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv("VRAY_ASSETS_PATH", raising=False)
-    monkeypatch.setattr(vr205_missing_file, "on_windows", lambda: False)
+    monkeypatch.setattr(lint_files, "on_windows", lambda: False)
 
 
 @pytest.fixture

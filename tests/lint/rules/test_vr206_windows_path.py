@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from vrtools.diagnostics import Severity
-from vrtools.lint.rules import vr205_missing_file
+from vrtools.lint import files as lint_files
 
 from ..helpers import lint, where
 
@@ -32,7 +32,7 @@ BitmapBuffer ok {
 
 @pytest.fixture
 def posix(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(vr205_missing_file, "on_windows", lambda: False)
+    monkeypatch.setattr(lint_files, "on_windows", lambda: False)
 
 
 def test_reports_drive_and_unc_paths_off_windows(posix: None) -> None:
@@ -58,5 +58,5 @@ def test_missing_file_leaves_them_to_this_rule(posix: None) -> None:
 
 
 def test_nothing_on_windows(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(vr205_missing_file, "on_windows", lambda: True)
+    monkeypatch.setattr(lint_files, "on_windows", lambda: True)
     assert lint(TEXT, "VR206") == []

@@ -22,7 +22,7 @@ from typing import Iterator
 from ...diagnostics import Severity
 from ..context import LintContext
 from ..rule import Finding, rule
-from . import vr205_missing_file as files
+from .. import files
 
 WHY = "it will not resolve on Linux or macOS render workers"
 
