@@ -1,0 +1,67 @@
+"""Every real scene of ../shared/corpus/vrscene through every command: info, lint (JSON), assets
+list and, where the scene has a camera and geometry, a small render. Nothing may crash, no render
+may hold NaN, and the renderer's warnings about what it approximates are counted and printed."""
+
+from __future__ import annotations
+
+import collections
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import vrtools
+from vrtools.cli import main
+
+from .conftest import CORPUS, corpus_files, needs_corpus
+
+FILES = corpus_files("vrscene", "*.vrscene")
+pytestmark = needs_corpus
+
+
+def invoke(*args: str):
+    return CliRunner().invoke(main, list(args))
+
+
+@pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(CORPUS)))
+def test_info_lint_assets(path: Path) -> None:
+    r = invoke("info", "--json", str(path))
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["plugin_count"] > 0
+    r = invoke("lint", "--output-format", "json", str(path))
+    assert r.exit_code in (0, 1) and "Traceback" not in r.output
+    assert isinstance(json.loads(r.stdout), list)
+    r = invoke("assets", "list", "--json", str(path))
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)[0]["scene"] == str(path)
+
+
+def _renderable(path: Path) -> bool:
+    scene = vrtools.load(path, include_root=CORPUS / "vrscene")
+    return bool(scene.of_type("RenderView")) and bool(scene.of_type("Node"))
+
+
+RENDERABLE = [p for p in FILES if _renderable(p)] if FILES else []
+
+
+def test_render_every_scene_with_a_camera(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from vrtools.render import cli_render
+    import OpenImageIO as oiio
+    assert len(RENDERABLE) >= 4
+    counts: collections.Counter[str] = collections.Counter()
+    means = {}
+    for path in RENDERABLE:
+        out = tmp_path / f"{path.stem}.exr"
+        summary = cli_render(str(path), str(out), spp=2, width=48, seed=1, quiet=True)
+        pixels = np.asarray(oiio.ImageBuf(str(out)).get_pixels(oiio.FLOAT))[..., :3]
+        assert np.isfinite(pixels).all() and summary.nonfinite == 0, path
+        means[path.name] = float(pixels.mean())
+        for w in summary.warnings:
+            counts[w.split(":")[0].split()[0]] += 1
+    with capsys.disabled():
+        print("\nrender warnings by plugin type:", dict(sorted(counts.items())))
+        print("image means:", {k: round(v, 4) for k, v in sorted(means.items())})
+    # scenes the renderer supports fully must not come out black
+    assert means["test.vrscene"] > 0.01 and means["nested_dielectric_glass_cups.vrscene"] > 0.01
