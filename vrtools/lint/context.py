@@ -63,13 +63,12 @@ class LintContext:
 
     @cached_property
     def _outgoing(self) -> dict[int, set[str]]:
-        from ..parse.decode import references
         out: dict[int, set[str]] = {}
         for p in self.scene.live_plugins():
             names: set[str] = set()
             for e in p.entries():
                 if e.param.value is not None:
-                    names.update(n for n, _, _ in references(e.document, e.param.value))
+                    names.update(n for n, _, _ in self.scene.references(e))
             out[id(p)] = names
         return out
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..diagnostics import SourceLoc
 from . import codecs
-from .decode import Decoder, element_count
+from .decode import Decoder, element_count, references
 from .errors import VrsceneError
 from .parser import parse_document
 from .syntax import Block, Document, Include, Param
@@ -260,6 +260,8 @@ class Scene:
         self._by_name: dict[str, Plugin] = {}
         self._unnamed: dict[str, Plugin] = {}
         self._decoders: dict[int, Decoder] = {}
+        self._refs: dict[tuple[int, str | None], list[tuple[str, str | None, int]]] = {}
+        self._live: list[Plugin] | None = None
 
     @property
     def root(self) -> Document:
@@ -289,7 +291,10 @@ class Scene:
         return len(self.live_plugins())
 
     def live_plugins(self) -> list[Plugin]:
-        return [p for p in self.plugins if not all(b.deleted for _, b in p.blocks)]
+        """Plugins not removed, in file order (cached until a plugin is added or removed)."""
+        if self._live is None:
+            self._live = [p for p in self.plugins if not all(b.deleted for _, b in p.blocks)]
+        return list(self._live)
 
     def of_type(self, *types: str) -> list[Plugin]:
         """Plugins of the given type(s), in file order."""
@@ -297,6 +302,7 @@ class Scene:
 
     # -- building (used by the loader and the API) --------------------------------------------
     def _register(self, doc: Document, block: Block, strict: bool) -> None:
+        self._live = None
         table = self._by_name if block.name is not None else self._unnamed
         key = block.name if block.name is not None else block.type
         plugin = table.get(key)
@@ -343,6 +349,7 @@ class Scene:
         p = self[plugin] if isinstance(plugin, str) else plugin
         for _, block in p.blocks:
             block.deleted = True
+        self._live = None
 
     # -- decoding -----------------------------------------------------------------------------
     def _decode(self, entry: ParamEntry) -> Any:
@@ -355,6 +362,17 @@ class Scene:
                 p.decoded = dec.value(p.value)  # type: ignore[arg-type]
             p.is_decoded = True
         return p.decoded
+
+    def references(self, entry: ParamEntry) -> list[tuple[str, str | None, int]]:
+        """(plugin, output or None, offset) of every reference in a parameter's value, from the
+        syntax alone; cached, since the schema check and several lint rules all ask."""
+        key = (id(entry.param), entry.param.new_text)   # an edit gives a new key, never a stale answer
+        cached = self._refs.get(key)
+        if cached is None:
+            node = entry.param.value
+            cached = [] if node is None or entry.param.new_text is not None else references(entry.document, node)
+            self._refs[key] = cached
+        return cached
 
     def decode_all(self) -> int:
         """Decode every value of every plugin (validates all payloads); returns how many."""

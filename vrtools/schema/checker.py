@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Iterator
 
 from ..diagnostics import Diagnostic, Severity, SourceLoc
-from ..parse.decode import key_values, references, value_kind
+from ..parse.decode import key_values, value_kind
 from ..parse.scene import ParamEntry, Plugin, Scene
 from ..parse.syntax import VNumber, VString
 from . import overlay, types
@@ -181,7 +181,7 @@ def _check_refs(scene: Scene, plugin: Plugin, entry: ParamEntry, ps: ParamSpec |
         return
     ptr = _LazyPointer(plugin, entry.param.name)
     rule = accepts_for(plugin.type, ps) if ps is not None else None
-    for target_name, output, offset in references(entry.document, node):
+    for target_name, output, offset in scene.references(entry):
         loc = _LazyLoc(entry, offset)
         target = scene.get(target_name)
         if target is None:
