@@ -236,10 +236,13 @@ def _mesh_inputs(paths: tuple[str, ...]) -> list[str]:
     return out
 
 
-def _convert_one(job: tuple[list[str], str, Any]) -> Any:
-    from .convert.pipeline import convert as run
+def _convert_one(job: tuple[list[str], str, Any]) -> list[Any]:
+    from .convert.pipeline import convert as run, convert_nodes
     inputs, output, options = job
-    return run(inputs, output, options)
+    tell = (lambda msg: click.echo(f"  {msg}", err=True)) if sys.stderr.isatty() else None
+    if options.per_node:
+        return convert_nodes(inputs, output, options, tell)
+    return [run(inputs, output, options, tell)]
 
 
 @main.command()
@@ -263,7 +266,7 @@ def _convert_one(job: tuple[list[str], str, Any]) -> Any:
               show_default=True)
 @click.option("--node", help="From a .vrscene: the Node or GeomStaticMesh to convert (default: all meshes).")
 @click.option("--apply-transform", is_flag=True, help="From a .vrscene: bake the Node transform.")
-@click.option("--per-node", is_flag=True, help="From glTF: keep nodes apart instead of merging them.")
+@click.option("--per-node", is_flag=True, help="One output per glTF node / mesh (OUT_<name>.ext) instead of one merged mesh.")
 @click.option("--no-nodes", is_flag=True, help="To .vrscene: only the GeomStaticMesh, no Node or materials.")
 @click.option("--proxy-node", help="To .vrscene: a Node whose GeomMeshFile loads this .vrmesh path.")
 @click.option("--format", "out_format", type=click.Choice(["vrmesh", "vrscene", "obj", "ply", "glb"]),
@@ -316,13 +319,13 @@ def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: 
     if jobs > 1 and len(jobs_list) > 1:
         from concurrent.futures import ProcessPoolExecutor
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            results = list(pool.map(_convert_one, jobs_list))
+            results = [r for rs in pool.map(_convert_one, jobs_list) for r in rs]
     else:
         results = []
         for n, job in enumerate(jobs_list, 1):
             if len(jobs_list) > 1 and not quiet and sys.stderr.isatty():
                 click.echo(f"[{n}/{len(jobs_list)}] {job[0][0]}", err=True)
-            results.append(_convert_one(job))
+            results.extend(_convert_one(job))
     if not quiet:
         for r in results:
             click.echo(r.summary())

@@ -134,3 +134,23 @@ def test_obj_materials_become_brdfvraymtl_with_textures(tmp_path: Path) -> None:
     assert scene.of_type("MtlMulti")[0]["ids_list"].tolist() == [0, 1]
     errors = [d for d in lint_file(str(out), LintConfig()).diagnostics if d.severity.value == "error"]
     assert errors == [], errors
+
+
+def test_per_node_writes_one_proxy_per_gltf_node(tmp_path: Path) -> None:
+    import trimesh
+    scene = trimesh.Scene()
+    scene.add_geometry(trimesh.creation.box(), node_name="boxA", geom_name="boxA",
+                       transform=trimesh.transformations.translation_matrix([5, 0, 0]))
+    scene.add_geometry(trimesh.creation.icosphere(1), node_name="ball", geom_name="ball")
+    src = tmp_path / "two.glb"
+    scene.export(src)
+    out = tmp_path / "part.vrmesh"
+    code, stdout, _ = run("convert", str(src), str(out), "--per-node")
+    assert code == 0, stdout
+    written = sorted(p.name for p in tmp_path.glob("part_*.vrmesh"))
+    assert len(written) == 2 and len(stdout.strip().splitlines()) >= 2
+    meshes = {p.name: read_vrmesh(str(p)).mesh() for p in tmp_path.glob("part_*.vrmesh")}
+    counts = sorted(m.triangle_count for m in meshes.values())
+    assert counts == [12, 80]
+    box = next(m for m in meshes.values() if m.triangle_count == 12)
+    np.testing.assert_allclose(box.positions.mean(axis=0), [5, 0, 0], atol=1e-5)   # node transform applied

@@ -172,12 +172,7 @@ def _merge(meshes: list[MeshData]) -> MeshData:
     return merge_meshes(meshes)
 
 
-def convert(inputs: list[str], output: str, options: ConvertOptions | None = None,
-            progress: Callable[[str], None] | None = None) -> ConvertResult:
-    """Convert one or more inputs into one output. Several inputs (or an animated USD) make a
-    multi-frame .vrmesh; for other outputs they are merged. Nothing is written on error."""
-    o = options or ConvertOptions()
-    t0 = time.perf_counter()
+def _check_output(inputs: list[str], output: str, o: ConvertOptions) -> str:
     ext = Path(output).suffix.lower()
     if ext not in WRITE_EXTENSIONS:
         raise MeshError(f"unknown output format '{ext}': expected one of {', '.join(WRITE_EXTENSIONS)}", output)
@@ -186,17 +181,36 @@ def convert(inputs: list[str], output: str, options: ConvertOptions | None = Non
             raise MeshError("the output would overwrite the input", output)
     if o.append and ext != ".vrmesh":
         raise MeshError("--append works on .vrmesh outputs only", output)
+    return ext
+
+
+def convert(inputs: list[str], output: str, options: ConvertOptions | None = None,
+            progress: Callable[[str], None] | None = None) -> ConvertResult:
+    """Convert one or more inputs into one output. Several inputs (or an animated USD) make a
+    multi-frame .vrmesh; for other outputs they are merged. Nothing is written on error."""
+    o = options or ConvertOptions()
+    t0 = time.perf_counter()
+    _check_output(inputs, output, o)
     notes: list[str] = []
     frames: list[TriMesh] = []
     for path in inputs:
         for frame_meshes in read_meshes(path, o):
             mesh = _merge(frame_meshes)
             if progress:
-                progress(f"{path}: {mesh.face_count} polygons")
+                progress(f"read {path}: {mesh.face_count} polygons; triangulating")
             tri, _ = process(mesh, o, notes)
             frames.append(tri)
     if not frames:
         raise MeshError("no mesh found in the input", inputs[0] if inputs else None)
+    return write_frames(frames, output, o, inputs, notes, t0, progress)
+
+
+def write_frames(frames: list[TriMesh], output: str, o: ConvertOptions, inputs: list[str], notes: list[str],
+                 t0: float, progress: Callable[[str], None] | None = None) -> ConvertResult:
+    """Write processed frames to ``output`` (its extension chooses the format) and summarise."""
+    ext = Path(output).suffix.lower()
+    if progress:
+        progress(f"writing {output}: {sum(f.triangle_count for f in frames)} triangles")
     first = frames[0]
     voxels = None
     if ext == ".vrmesh":
@@ -219,6 +233,31 @@ def convert(inputs: list[str], output: str, options: ConvertOptions | None = Non
     return ConvertResult(output, len(frames), first.triangle_count, len(first.positions), len(first.channels),
                          len(set(first.material_ids.tolist())) if first.material_ids is not None else 1,
                          time.perf_counter() - t0, voxels, os.path.getsize(output), notes)
+
+
+def convert_nodes(inputs: list[str], output: str, options: ConvertOptions | None = None,
+                  progress: Callable[[str], None] | None = None) -> list[ConvertResult]:
+    """One output per mesh of the input (glTF nodes, USD or .vrscene meshes), each in world space:
+    ``OUT`` gives the folder, stem and format; files are ``<stem>_<mesh name><ext>``."""
+    from .merge import bake_transform
+    from .vrscene_io import _safe_name
+    o = options or ConvertOptions()
+    out = Path(output)
+    _check_output(inputs, output, o)
+    results: list[ConvertResult] = []
+    seen: set[str] = set()
+    for path in inputs:
+        for mesh in read_meshes(path, o)[0]:
+            t0 = time.perf_counter()
+            stem = _safe_name(mesh.name)
+            while stem in seen:
+                stem += "_"
+            seen.add(stem)
+            notes: list[str] = []
+            tri, _ = process(bake_transform(mesh), o, notes)
+            results.append(write_frames([tri], str(out.with_name(f"{out.stem}_{stem}{out.suffix}")), o,
+                                        [path], notes, t0, progress))
+    return results
 
 
 def _write_trimesh_file(path: str, tri: TriMesh) -> None:

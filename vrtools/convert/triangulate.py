@@ -18,6 +18,9 @@ import numpy as np
 from .mesh import MapChannel, MeshData, MeshError, TriMesh
 
 
+_CHUNK = 1 << 18  # triangles per block when checking areas
+
+
 @dataclass
 class TriangulationReport:
     triangles: int = 0
@@ -181,11 +184,12 @@ def triangulate(mesh: MeshData) -> tuple[TriMesh, TriangulationReport]:
 
     faces = mesh.corners[gc].astype(np.int32)
     # drop triangles that collapsed (repeated vertex or zero area), e.g. from degenerate quads
-    p = pos[faces]
-    area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
     scale = float((pos.max(axis=0) - pos.min(axis=0)).max()) or 1.0
-    alive = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0]) \
-        & (area2 > 1e-12 * scale * scale)
+    alive = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0])
+    for lo in range(0, faces.shape[0], _CHUNK):   # chunks keep the (T, 3, 3) temporaries small
+        p = pos[faces[lo:lo + _CHUNK]]
+        area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+        alive[lo:lo + _CHUNK] &= area2 > 1e-12 * scale * scale
     if not alive.all():
         dead_polys = np.setdiff1d(np.unique(src[~alive]), np.unique(src[alive]))
         report.degenerate += int(dead_polys.size)
