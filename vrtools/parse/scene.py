@@ -68,7 +68,7 @@ class ParamEntry:
 class Plugin:
     """One plugin instance: its type, name and the blocks that define it, in file order."""
 
-    __slots__ = ("type", "name", "scene", "blocks", "_cache")
+    __slots__ = ("type", "name", "scene", "blocks", "_cache", "_index")
 
     def __init__(self, scene: "Scene", type_name: str, name: str | None) -> None:
         self.type = type_name
@@ -76,12 +76,27 @@ class Plugin:
         self.scene = scene
         self.blocks: list[tuple[Document, Block]] = []
         self._cache: dict[str, Any] = {}
+        self._index: tuple[list[ParamEntry], dict[str, list[ParamEntry]]] | None = None
 
     # -- reading ------------------------------------------------------------------------------
+    def _entries_index(self) -> tuple[list[ParamEntry], dict[str, list[ParamEntry]]]:
+        """All live occurrences in file order and by name; built once, dropped on any edit."""
+        if self._index is None:
+            every = [ParamEntry(doc, block, p) for doc, block in self.blocks if not block.deleted
+                     for p in block.params if not p.deleted]
+            by_name: dict[str, list[ParamEntry]] = {}
+            for e in every:
+                by_name.setdefault(e.param.name, []).append(e)
+            self._index = (every, by_name)
+        return self._index
+
+    def _changed(self) -> None:
+        self._index = None
+
     def entries(self, param: str | None = None) -> list[ParamEntry]:
         """Every live occurrence of ``param`` (or of all parameters), in file order."""
-        return [ParamEntry(doc, block, p) for doc, block in self.blocks if not block.deleted
-                for p in block.params if not p.deleted and (param is None or p.name == param)]
+        every, by_name = self._entries_index()
+        return list(every) if param is None else list(by_name.get(param, ()))
 
     @property
     def params(self) -> "ParamsView":
@@ -181,6 +196,7 @@ class Plugin:
             block.params.append(p)
             block.dirty = True
         self._cache.pop(param, None)
+        self._changed()
 
     def __delitem__(self, param: str) -> None:
         entries = self.entries(param)
@@ -190,6 +206,7 @@ class Plugin:
             e.param.deleted = True
             e.block.dirty = True
         self._cache.pop(param, None)
+        self._changed()
 
     def __repr__(self) -> str:
         return f"<Plugin {self.type} {self.name!r}>"
@@ -322,6 +339,7 @@ class Scene:
             table[key] = plugin
             self.plugins.append(plugin)
         plugin.blocks.append((doc, block))
+        plugin._changed()
 
     def add(self, type_name: str, name: str | None, params: Mapping[str, Any] | None = None,
             *, document: Document | None = None) -> Plugin:
@@ -349,6 +367,7 @@ class Scene:
         p = self[plugin] if isinstance(plugin, str) else plugin
         for _, block in p.blocks:
             block.deleted = True
+        p._changed()
         self._live = None
 
     # -- decoding -----------------------------------------------------------------------------

@@ -17,7 +17,7 @@ from typing import Iterator
 from ..diagnostics import Diagnostic, Severity, SourceLoc
 from ..parse.decode import key_values, value_kind
 from ..parse.scene import ParamEntry, Plugin, Scene
-from ..parse.syntax import VNumber, VString
+from ..parse.syntax import VCall, VNumber, VString, VTextList
 from . import overlay, types
 from .spec import ParamSpec, PluginSpec, spec, suggest_plugins
 
@@ -137,6 +137,10 @@ def _check_value(plugin: Plugin, entry: ParamEntry, ps: ParamSpec) -> Iterator[D
                             f"expected {bounds}", loc, ptr)
 
 
+#: Value constructors that cannot hold a reference.
+_LEAF_CALLS = frozenset({"Color", "AColor", "Vector", "Matrix", "Transform", "TransformHex", "ListInt",
+                         "ListFloat", "ListVector", "ListColor", "ListString", "ListIntHex", "ListFloatHex",
+                         "ListVectorHex", "ListColorHex"})
 _NUMERIC = frozenset({"INT", "BOOL", "FLOAT", "ENUM", "TEXTURE", "FLOAT_TEXTURE", "INT_TEXTURE"})
 
 
@@ -146,6 +150,8 @@ def _plain_and_fine(ps: ParamSpec, text: str, node: object) -> bool:
     t = type(node)
     if t is VString:
         return ps.type == "STRING"
+    if t is VTextList or (t is VCall and node.name in _LEAF_CALLS):  # type: ignore[attr-defined]
+        return types.accepts(ps.type, node.name)  # type: ignore[attr-defined]
     if t is not VNumber or ps.type not in _NUMERIC:
         return False
     lit = text[node.start:node.end]  # type: ignore[attr-defined]
