@@ -27,6 +27,8 @@ class VrsceneError(Exception):
         return SourceLoc(self.path, self.line, self.col)
 
     def __str__(self) -> str:
+        if self.line <= 0:  # a whole-file problem (missing, unreadable): no position to give
+            return f"{self.path or '<string>'}: {self.message}"
         return f"{self.loc}: {self.message}"
 
     def __reduce__(self):  # keep pickling (multiprocessing) working with the extra fields
