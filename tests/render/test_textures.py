@@ -68,3 +68,23 @@ Mystery lens {
     joined = "\n".join(cs.warnings.items)
     assert "SunLight sun: approximated as a directional light" in joined
     assert "Mystery lens: not a plugin vrtools knows" in joined
+
+
+def test_exr_has_albedo_normal_depth_and_variance_layers(tmp_path) -> None:
+    import OpenImageIO as oiio
+    from vrtools.render import cli_render
+    from ..conftest import FIXTURES
+    out = tmp_path / "c.exr"
+    cli_render(str(FIXTURES / "render" / "cornell.vrscene"), str(out), spp=2, width=24, height=24, quiet=True)
+    buf = oiio.ImageBuf(str(out))
+    names = list(buf.spec().channelnames)
+    assert names[:3] == ["R", "G", "B"]
+    for layer in ("albedo.R", "N.R", "N.G", "N.B", "Z", "variance.R"):
+        assert layer in names, names
+    px = np.asarray(buf.get_pixels(oiio.FLOAT))
+    n = px[..., [names.index("N.R"), names.index("N.G"), names.index("N.B")]]
+    lengths = np.linalg.norm(n, axis=2)
+    assert np.allclose(lengths[lengths > 0], 1.0, atol=1e-3)     # unit normals where something was hit
+    z = px[..., names.index("Z")]
+    assert (z > 0).mean() > 0.9 and np.isfinite(z).all()            # the box fills the frame
+    assert [p.name for p in tmp_path.iterdir()] == ["c.exr"]          # no temporary left behind

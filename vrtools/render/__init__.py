@@ -57,6 +57,7 @@ class RenderResult:
     spp: np.ndarray             # (H, W) samples per pixel
     summary: RenderSummary
     compiled: CompiledScene
+    aovs: dict[str, np.ndarray] = field(default_factory=dict)   # albedo, normal (H, W, 3), depth (H, W, 1)
 
 
 def render_compiled(cs: CompiledScene, *, spp: int | None = None, time_limit: float | None = None,
@@ -82,10 +83,14 @@ def render_compiled(cs: CompiledScene, *, spp: int | None = None, time_limit: fl
     stats = PassStats()
     stopped = "spp"
     passes = 0
+    aov_sum = {"albedo": np.zeros((w * h, 3)), "normal": np.zeros((w * h, 3)), "depth": np.zeros((w * h, 1))}
     while passes < max_passes:
         rng = np.random.default_rng([seed, passes])
         px, py = active % w, active // w
-        film.add(active, tracer.trace(px, py, rng, stats))
+        pass_aov = {k: np.zeros((active.size, v.shape[1])) for k, v in aov_sum.items()}
+        film.add(active, tracer.trace(px, py, rng, stats, pass_aov))
+        for k, v in pass_aov.items():
+            aov_sum[k][active] += v
         passes += 1
         elapsed = time.perf_counter() - t_start
         if noise_threshold is not None and passes >= min(MIN_ADAPTIVE_SPP, max_passes):
@@ -107,7 +112,12 @@ def render_compiled(cs: CompiledScene, *, spp: int | None = None, time_limit: fl
         time_s=elapsed, compile_s=0.0, rays=tracer.accel.rays, mrays_per_s=tracer.accel.rays / max(elapsed, 1e-9) / 1e6,
         nonfinite=stats.nonfinite, stopped_by=stopped, warnings=list(cs.warnings.items),
         mean=tuple(float(x) for x in img[region_mask].mean(axis=0)))  # type: ignore[arg-type]
-    return RenderResult(img, film.variance(), film.n.reshape(h, w), summary, cs)
+    count = np.maximum(film.n, 1)[:, None]
+    aovs = {k: (v / count).reshape(h, w, v.shape[1]) for k, v in aov_sum.items()}
+    nrm = aovs["normal"]
+    length = np.linalg.norm(nrm, axis=2, keepdims=True)
+    aovs["normal"] = np.where(length > 0, nrm / np.where(length > 0, length, 1), 0.0)
+    return RenderResult(img, film.variance(), film.n.reshape(h, w), summary, cs, aovs)
 
 
 def render_scene(scene: Scene, *, spp: int | None = None, time_limit: float | None = None,
@@ -154,7 +164,8 @@ def cli_render(scene_path: str, output: str, *, spp: int | None = None, time_lim
                        base_dir=os.path.dirname(os.path.abspath(scene_path)), progress=prog)
     if not quiet:
         sys.stderr.write("\n")
-    aovs = {"variance": res.variance} if output.lower().endswith(".exr") else None
+    aovs = {"albedo": res.aovs["albedo"], "N": res.aovs["normal"], "Z": res.aovs["depth"],
+            "variance": res.variance} if output.lower().endswith(".exr") else None
     write_image(output, res.image, res.compiled.color_mapping, aovs=aovs)
     res.summary.outputs.append(output)
     if not quiet:

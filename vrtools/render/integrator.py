@@ -54,7 +54,11 @@ class Tracer:
         t0 = np.where((tn > 0) & (tn <= tf), tn - self.margin, 0.0)
         return o + np.maximum(t0, 0.0)[:, None] * d
 
-    def trace(self, px: np.ndarray, py: np.ndarray, rng: np.random.Generator, stats: PassStats) -> np.ndarray:
+    def trace(self, px: np.ndarray, py: np.ndarray, rng: np.random.Generator, stats: PassStats,
+              aov: dict[str, np.ndarray] | None = None) -> np.ndarray:
+        """Radiance of one path per pixel; with ``aov`` also the first hit's albedo (diffuse colour),
+        shading normal (facing the camera) and distance along the camera ray, written per ray
+        (zero where the camera ray escapes)."""
         cs, ls, mat = self.cs, self.lights, self.cs.materials
         n = len(px)
         stats.paths += n
@@ -108,6 +112,10 @@ class Tracer:
                 nsf = ngf
             live = (cg != 0) & np.isfinite(p).all(axis=1)
             mid = cs.tri_mat[prim]
+            if camera and aov is not None:
+                aov["albedo"][idx] = mat["diffuse"][mid]
+                aov["normal"][idx] = nsf
+                aov["depth"][idx, 0] = t[keep]
             emis = mat["emission"][mid]
             if emis.max() > 0:
                 out[idx] += beta * emis

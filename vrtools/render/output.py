@@ -47,13 +47,22 @@ def write_image(path: str, img: np.ndarray, cm: dict[str, float], *, half: bool 
     else:
         data = np.ascontiguousarray((color_map(img, cm) * 255.0 + 0.5).astype(np.uint8))
         spec = oiio.ImageSpec(w, h, 3, oiio.UINT8)
-    out = oiio.ImageOutput.create(path)
+    # written beside the target under a temporary name, then renamed: never a half-written image
+    folder, base = os.path.split(os.path.abspath(path))
+    tmp = os.path.join(folder, f".{base}.{os.getpid()}.tmp{ext}")
+    out = oiio.ImageOutput.create(tmp)
     if out is None:
         raise OSError(f"cannot write {path}: {oiio.geterror()}")
     try:
-        if not out.open(path, spec):
-            raise OSError(f"cannot write {path}: {out.geterror()}")
-        if not out.write_image(data):
-            raise OSError(f"cannot write {path}: {out.geterror()}")
-    finally:
-        out.close()
+        try:
+            if not out.open(tmp, spec):
+                raise OSError(f"cannot write {path}: {out.geterror()}")
+            if not out.write_image(data):
+                raise OSError(f"cannot write {path}: {out.geterror()}")
+        finally:
+            out.close()
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
