@@ -60,6 +60,10 @@ class RenderResult:
     aovs: dict[str, np.ndarray] = field(default_factory=dict)   # albedo, normal (H, W, 3), depth (H, W, 1)
 
 
+_PHI2 = 1.324717957244746  # the plastic number: R2 sequence step (Roberts 2018)
+_R2 = np.array([1.0 / _PHI2, 1.0 / (_PHI2 * _PHI2)])
+
+
 def render_compiled(cs: CompiledScene, *, spp: int | None = None, time_limit: float | None = None,
                     noise_threshold: float | None = None, region: tuple[int, int, int, int] | None = None,
                     seed: int = 0, progress: Callable[[int, int, float, float], None] | None = None,
@@ -84,11 +88,15 @@ def render_compiled(cs: CompiledScene, *, spp: int | None = None, time_limit: fl
     stopped = "spp"
     passes = 0
     aov_sum = {"albedo": np.zeros((w * h, 3)), "normal": np.zeros((w * h, 3)), "depth": np.zeros((w * h, 1))}
+    # pixel positions: the R2 low-discrepancy sequence over passes, Cranley-Patterson rotated by a
+    # seeded per-pixel shift (each pass stays uniformly distributed, so the estimate is unbiased)
+    shift = np.random.default_rng([seed, 1 << 20]).random((w * h, 2))
     while passes < max_passes:
         rng = np.random.default_rng([seed, passes])
         px, py = active % w, active // w
         pass_aov = {k: np.zeros((active.size, v.shape[1])) for k, v in aov_sum.items()}
-        film.add(active, tracer.trace(px, py, rng, stats, pass_aov))
+        cam_u = np.mod(shift[active] + (passes + 1) * _R2, 1.0)
+        film.add(active, tracer.trace(px, py, rng, stats, pass_aov, cam_u))
         for k, v in pass_aov.items():
             aov_sum[k][active] += v
         passes += 1

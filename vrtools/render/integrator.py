@@ -55,14 +55,15 @@ class Tracer:
         return o + np.maximum(t0, 0.0)[:, None] * d
 
     def trace(self, px: np.ndarray, py: np.ndarray, rng: np.random.Generator, stats: PassStats,
-              aov: dict[str, np.ndarray] | None = None) -> np.ndarray:
+              aov: dict[str, np.ndarray] | None = None, camera_u: np.ndarray | None = None) -> np.ndarray:
         """Radiance of one path per pixel; with ``aov`` also the first hit's albedo (diffuse colour),
         shading normal (facing the camera) and distance along the camera ray, written per ray
         (zero where the camera ray escapes)."""
         cs, ls, mat = self.cs, self.lights, self.cs.materials
         n = len(px)
         stats.paths += n
-        o, d = cs.camera.generate(px.astype(np.float64), py.astype(np.float64), rng.random((n, 2)))
+        u = rng.random((n, 2)) if camera_u is None else camera_u
+        o, d = cs.camera.generate(px.astype(np.float64), py.astype(np.float64), u)
         o = self._advance(o, d)
         out = np.zeros((n, 3))
         idx = np.arange(n)
