@@ -53,11 +53,40 @@ def metrics(img: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> tuple[float, 
     return rmse, rmse_m, rel
 
 
+def plot(rows: list[tuple], path: str, size: tuple[int, int] = (480, 320)) -> None:
+    """A log-log plot of RMSE against time, one polyline per renderer, drawn with NumPy and saved
+    through OpenImageIO (no plotting library needed)."""
+    import OpenImageIO as oiio
+    w, h = size
+    img = np.ones((h, w, 3), np.float32)
+    pad = 30
+    img[pad:h - pad, pad] = img[h - pad, pad:w - pad] = 0.0      # axes
+    t = np.log([r[2] for r in rows])
+    e = np.log([r[3] for r in rows])
+    tx = lambda v: pad + (v - t.min()) / max(np.ptp(t), 1e-9) * (w - 2 * pad - 10)
+    ey = lambda v: h - pad - (v - e.min()) / max(np.ptp(e), 1e-9) * (h - 2 * pad - 10)
+    colours = {"ours": (0.85, 0.1, 0.1)}
+    for name in dict.fromkeys(r[0] for r in rows):
+        col = colours.get(name, (0.1, 0.2, 0.85))
+        pts = [(tx(np.log(r[2])), ey(np.log(r[3]))) for r in rows if r[0] == name]
+        for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
+            for a in np.linspace(0, 1, 200):
+                x, y = int(round(x0 + a * (x1 - x0))), int(round(y0 + a * (y1 - y0)))
+                img[y - 1:y + 1, x - 1:x + 1] = col
+        for x, y in pts:
+            img[int(y) - 3:int(y) + 4, int(x) - 3:int(x) + 4] = col
+    buf = oiio.ImageBuf(oiio.ImageSpec(w, h, 3, oiio.FLOAT))
+    buf.set_pixels(oiio.ROI(0, w, 0, h), img)
+    if not buf.write(path, oiio.UINT8):
+        raise OSError(f"cannot write {path}: {buf.geterror()}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--spp", type=int, nargs="+", default=[4, 16, 64])
     ap.add_argument("--ref-spp", type=int, default=1024)
     ap.add_argument("--variants", nargs="*", default=["scalar_rgb"])
+    ap.add_argument("--plot", default=None, help="Write the time-against-RMSE curve as a PNG here.")
     args = ap.parse_args()
     ref, t_ref = render_mitsuba(args.variants[0] if args.variants else "scalar_rgb", args.ref_spp, seed=12345)
     # the light's edge pixels dominate the squared error: also report RMSE without them
@@ -96,6 +125,9 @@ def main() -> None:
         slope, icpt = np.polyfit(lt, le, 1)
         for t, e in ours:
             print(f"equal time {t:.2f} s: our RMSE / Mitsuba {variant} RMSE = {e / np.exp(icpt + slope * np.log(t)):.2f}")
+    if args.plot:
+        plot(rows, args.plot)
+        print(f"plot: {args.plot} (log time across, log RMSE up; red: vrtools.render, blue: Mitsuba)")
     # converged mean: ours at the largest spp against the reference
     big = render_scene(scene, spp=max(args.spp), seed=99).image
     print(f"bias check: our mean / Mitsuba reference mean = {big.mean() / ref.mean():.4f} (per channel "
