@@ -13,7 +13,6 @@ GLB and USD, then reports:
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -57,13 +56,13 @@ def write_inputs(n_tri: int) -> dict[str, str]:
     mesh = trimesh.Trimesh(pos, tris, vertex_normals=nrm,
                            visual=trimesh.visual.TextureVisuals(uv=uv), process=False)
     mesh.export(paths["glb"])
-    from pxr import Usd, UsdGeom, Vt
+    from pxr import Sdf, Usd, UsdGeom, Vt
     stage = Usd.Stage.CreateNew(paths["usd"])
     m = UsdGeom.Mesh.Define(stage, "/grid")
     m.CreatePointsAttr(Vt.Vec3fArray.FromNumpy(pos))
     m.CreateFaceVertexCountsAttr(Vt.IntArray.FromNumpy(np.full(len(tris), 3, np.int32)))
     m.CreateFaceVertexIndicesAttr(Vt.IntArray.FromNumpy(tris.reshape(-1).astype(np.int32)))
-    st = UsdGeom.PrimvarsAPI(m).CreatePrimvar("st", __import__("pxr").Sdf.ValueTypeNames.TexCoord2fArray,
+    st = UsdGeom.PrimvarsAPI(m).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray,
                                                UsdGeom.Tokens.vertex)
     st.Set(Vt.Vec2fArray.FromNumpy(uv))
     stage.GetRootLayer().Save()

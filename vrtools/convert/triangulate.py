@@ -65,12 +65,14 @@ def _split_quads(pos: np.ndarray, quads: np.ndarray) -> tuple[np.ndarray, np.nda
     return slots.reshape(-1, 3), valid, vis.reshape(-1)
 
 
-def _earcut(points3: np.ndarray) -> np.ndarray | None:
-    """Ear-clip one polygon given its (n, 3) points; returns (t, 3) local corner slots or None."""
+def _earcut_rings(rings: list[np.ndarray]) -> np.ndarray | None:
+    """Ear-clip a planar outer ring (and hole rings) on the outer ring's best-fit plane; returns
+    (t, 3) indices into the concatenated rings, oriented like the outer ring's Newell normal, or
+    None when the outer ring has no area."""
     import mapbox_earcut
-    normal = _newell(points3[None])[0]
+    normal = _newell(rings[0][None])[0]
     length = np.linalg.norm(normal)
-    if length <= 0 or not np.isfinite(length):
+    if not length > 0 or not np.isfinite(length):
         return None
     normal /= length
     # an orthonormal basis of the polygon's plane, u x v = normal (keeps the orientation)
@@ -78,12 +80,10 @@ def _earcut(points3: np.ndarray) -> np.ndarray | None:
     u = np.cross(helper, normal)
     u /= np.linalg.norm(u)
     v = np.cross(normal, u)
-    centred = points3 - points3.mean(axis=0)
+    centred = np.concatenate(rings) - rings[0].mean(axis=0)
     flat = np.stack([centred @ u, centred @ v], axis=1)
-    tris = mapbox_earcut.triangulate_float64(flat, np.array([len(flat)], dtype=np.uint32))
-    if tris.size == 0:
-        return None
-    tris = tris.reshape(-1, 3).astype(np.int64)
+    ends = np.cumsum([len(r) for r in rings]).astype(np.uint32)
+    tris = mapbox_earcut.triangulate_float64(flat, ends).reshape(-1, 3).astype(np.int64)
     a, b, c = flat[tris[:, 0]], flat[tris[:, 1]], flat[tris[:, 2]]
     area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
     flip = area < 0
@@ -91,28 +91,19 @@ def _earcut(points3: np.ndarray) -> np.ndarray | None:
     return tris
 
 
+def _earcut(points3: np.ndarray) -> np.ndarray | None:
+    """Ear-clip one polygon given its (n, 3) points; returns (t, 3) local corner slots or None."""
+    tris = _earcut_rings([points3])
+    return None if tris is None or tris.size == 0 else tris
+
+
 def triangulate_polygon(outer: np.ndarray, holes: list[np.ndarray] | None = None) -> np.ndarray:
     """Triangles of one planar polygon with holes, as (t, 3) indices into ``outer`` followed by
     each hole's points; oriented like ``outer`` (its Newell normal). Holes may wind either way."""
-    import mapbox_earcut
     rings = [np.asarray(outer, np.float64)] + [np.asarray(h, np.float64) for h in (holes or [])]
-    pts = np.concatenate(rings)
-    normal = _newell(rings[0][None])[0]
-    length = np.linalg.norm(normal)
-    if not length > 0:
+    tris = _earcut_rings(rings)
+    if tris is None:
         raise MeshError("the outer ring has no area")
-    normal /= length
-    helper = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u = np.cross(helper, normal)
-    u /= np.linalg.norm(u)
-    v = np.cross(normal, u)
-    c = pts - rings[0].mean(axis=0)
-    flat = np.stack([c @ u, c @ v], axis=1)
-    ends = np.cumsum([len(r) for r in rings]).astype(np.uint32)
-    tris = mapbox_earcut.triangulate_float64(flat, ends).reshape(-1, 3).astype(np.int64)
-    a, b, cc = flat[tris[:, 0]], flat[tris[:, 1]], flat[tris[:, 2]]
-    area = (b[:, 0] - a[:, 0]) * (cc[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (cc[:, 0] - a[:, 0])
-    tris[area < 0] = tris[area < 0][:, [0, 2, 1]]
     return tris
 
 

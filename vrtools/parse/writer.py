@@ -250,16 +250,32 @@ def emit_document(doc: Document) -> str:
             out.append(chunk)
         skip_newline = False
     nl = _newline(doc)
+    # what the separators depend on, kept up to date instead of re-joining the output per block
+    has_content = any(piece and not piece.isspace() for piece in out)
+    tail = _tail(out, 2 * len(nl))
     for block in doc.appended:
         if block.deleted:
             continue
-        joined = "".join(out)
-        if joined and not joined.endswith("\n"):
-            out.append(nl)
-        if joined.strip() and not joined.endswith(nl + nl):
-            out.append(nl)
-        out.append(emit_block(doc, block))
+        sep = ""
+        if tail and not tail.endswith("\n"):
+            sep += nl
+        if has_content and not tail.endswith(nl + nl):
+            sep += nl
+        text = emit_block(doc, block)
+        out += [sep, text]
+        tail = (tail + sep + text)[-2 * len(nl):]
+        has_content = has_content or not text.isspace()
     return "".join(out)
+
+
+def _tail(pieces: list[str], n: int) -> str:
+    """The last ``n`` characters of the pieces' concatenation, without joining them all."""
+    got = ""
+    for piece in reversed(pieces):
+        got = piece[-n:] + got
+        if len(got) >= n:
+            return got[-n:]
+    return got
 
 
 # ---- canonical formatting (vrtool fmt) --------------------------------------------------------

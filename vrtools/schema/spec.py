@@ -5,7 +5,7 @@ from __future__ import annotations
 import difflib
 import json
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +34,7 @@ class ParamSpec:
     sentinels: tuple[tuple[float, str], ...] = ()
     legacy: bool = False
 
-    @property
+    @cached_property
     def enum_values(self) -> frozenset[int | str]:
         return frozenset(v for v, _ in self.enum)
 

@@ -390,7 +390,6 @@ class _Reader:
         a = np.frombuffer(text, np.uint8)
         first_tok = np.searchsorted(tok, ls)
         counts = np.diff(first_tok, append=tok.size)
-        n_tok = tok.size
         n_slash = text.count(b"/")
         fields: list[np.ndarray | None] = [None, None, None]   # token indices of v, vt, vn
         stride, n_vt, n_vn = 1, 0, 0                 # stride: numbers per corner, the same everywhere
