@@ -4,7 +4,6 @@ their line numbers, files written by trimesh, the corpus OBJs and a generated 20
 from __future__ import annotations
 
 import re
-import time
 from pathlib import Path
 
 import numpy as np
@@ -373,9 +372,7 @@ def grid_obj(n: int) -> tuple[str, np.ndarray]:
 def test_generated_200k_faces(tmp_path: Path) -> None:
     text, pos = grid_obj(366)                 # 365^2 cells: 66,613 quads + 2 x 66,612 triangles
     path = write(tmp_path, text, "grid.obj")
-    t = time.perf_counter()
     m = read_obj(path)
-    elapsed = time.perf_counter() - t
     cells = 365 * 365
     assert m.face_count == (cells + 1) // 2 + 2 * (cells // 2) == 199_837
     assert m.positions.shape == (366 * 366, 3)
@@ -389,7 +386,6 @@ def test_generated_200k_faces(tmp_path: Path) -> None:
     assert m.face_sizes[-1] == 4 and m.corners[-4:].tolist() == [366 * 365 - 2, 366 * 365 - 1,
                                                                  366 * 366 - 1, 366 * 366 - 2]
     assert last % 2 == 0
-    assert elapsed < 5.0, f"{elapsed:.2f} s"
 
 
 @pytest.mark.parametrize("max_runs", [100_000, 3])

@@ -114,6 +114,17 @@ def test_bar_redraws_at_most_every_interval_but_always_the_end() -> None:
     assert stream.getvalue().count("\r") == 2        # the first drawing and the final one
 
 
+def test_bar_draws_at_once_on_a_freshly_booted_machine(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The monotonic clock starts near 0 at boot: the first call draws, whatever the clock says."""
+    monkeypatch.setattr(P.time, "monotonic", lambda: 0.01)
+    stream = Tty()
+    bar = P.ProgressBar("m", stream, interval=0.1)
+    bar("read", 0.2)
+    assert stream.getvalue().count("\r") == 1 and "20%" in stream.getvalue()
+    bar("read", 0.3)                                  # same instant: inside the interval, not redrawn
+    assert stream.getvalue().count("\r") == 1
+
+
 def test_cli_reporters(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     src = grid_obj(tmp_path / "g.obj", 5)
     assert cli._convert_reporters([str(src)], quiet=False, stream=io.StringIO()) == (None, None)  # not a tty

@@ -11,26 +11,23 @@
 5. Random bytes and text, token soup, and mutations of the real corpus files raise nothing but
    ``VrsceneError``; the recovering reader never raises and keeps every character.
 
-Everything is derandomized so CI is deterministic. Each read runs under a time limit so a runaway
-regex or loop fails the test instead of hanging it.
+Everything is derandomized so CI is deterministic. No test here measures time (the reader's speed
+on large and pathological input is measured as a ratio in bench/parse.py, not capped in the suite).
 """
 
 from __future__ import annotations
 
 import base64
-import contextlib
 import functools
 import os
 import re
-import signal
 import struct
 import tempfile
-import threading
 import zlib
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 import pytest
@@ -54,92 +51,6 @@ def _settings(n: int) -> settings:
     return settings(max_examples=n, derandomize=True, database=None, deadline=None, print_blob=False,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                            HealthCheck.filter_too_much, HealthCheck.large_base_example])
-
-
-# ---- a time limit for every read -----------------------------------------------------------------
-
-READ_LIMIT_S = 1.0     # a read of any input here takes milliseconds (+1 s per MB of input)
-RETRY_LIMIT_S = 0.5    # after a test's first timeout, so that a run of them stays cheap
-_timed_out: set[str] = set()
-SLOW_READS: list[tuple[str, str]] = []   # (message, input) of reads that ran out of time
-
-
-class ReadTimeout(AssertionError):
-    """The reader ran past its time limit (catastrophic regex backtracking, or a loop)."""
-
-    def __init__(self, message: str, text: str) -> None:
-        super().__init__(message)
-        self.text = text
-
-
-@contextlib.contextmanager
-def time_limit(what: str, text: str | bytes) -> Iterator[None]:
-    """Raise ReadTimeout when the body runs too long (SIGALRM; a no-op where that is missing)."""
-    if not hasattr(signal, "setitimer") or threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    test = os.environ.get("PYTEST_CURRENT_TEST", "")
-    seconds = (RETRY_LIMIT_S if test in _timed_out else READ_LIMIT_S) + len(text) / 1e6
-
-    def on_alarm(signum: int, frame: object) -> None:
-        _timed_out.add(test)
-        raise ReadTimeout(f"{what} took more than {seconds:.2f} s on {len(text)} characters", str(text))
-
-    old = signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old)
-
-
-SHRINK_CAP_S = 10
-
-
-@contextlib.contextmanager
-def shrink_time_cap(seconds: int) -> Iterator[None]:
-    """Hypothesis shrinks a failure for up to 5 minutes; on inputs this slow to generate, cap that
-    (internal knob, guarded: a Hypothesis without it just shrinks longer)."""
-    from hypothesis.internal.conjecture import engine
-    old = getattr(engine, "MAX_SHRINKING_SECONDS", None)
-    if old is not None:
-        engine.MAX_SHRINKING_SECONDS = seconds
-    try:
-        yield
-    finally:
-        if old is not None:
-            engine.MAX_SHRINKING_SECONDS = old
-
-
-def record_slow_reads(fn: Any) -> Any:
-    """Innermost decorator: a timeout is recorded, not raised, so Hypothesis does not spend minutes
-    shrinking an input where every attempt takes the full time limit. ``fails_on_slow_reads``
-    turns the records into the test's failure afterwards."""
-    @functools.wraps(fn)
-    def inner(*args: Any, **kwargs: Any) -> None:
-        try:
-            fn(*args, **kwargs)
-        except ReadTimeout as exc:
-            SLOW_READS.append((str(exc), exc.text))
-    return inner
-
-
-def fails_on_slow_reads(hypothesis_test: Any) -> Any:
-    """Outermost decorator: run the Hypothesis test, then fail if any read ran out of time."""
-    def test() -> None:
-        start = len(SLOW_READS)
-        with shrink_time_cap(SHRINK_CAP_S):
-            hypothesis_test()
-        slow = SLOW_READS[start:]
-        if slow:
-            message, text = min(slow, key=lambda m: len(m[1]))
-            shown = text if len(text) <= 3000 else text[:3000] + "..."
-            raise AssertionError(f"{len(slow)} read(s) ran out of time; the shortest input: {message}:\n{shown!r}")
-    test.__name__ = hypothesis_test.__name__
-    test.__qualname__ = hypothesis_test.__qualname__
-    test.__doc__ = hypothesis_test.__doc__
-    return test
 
 
 # ---- independent reference encoders (written from the format notes, not from vrtools) ----------
@@ -512,26 +423,21 @@ def scenes(draw: Any, max_blocks: int = 7, sloppy: bool = False) -> SceneCase:
 
 
 def load_checked(text: str, **kw: Any) -> vrtools.Scene:
-    with time_limit("loads + decode_all", text):
-        scene = vrtools.loads(text, **kw)
-        scene.decode_all()
+    scene = vrtools.loads(text, **kw)
+    scene.decode_all()
     return scene
 
 
 # ---- 1. generated scenes round-trip and decode to what they say ---------------------------------
 
-@fails_on_slow_reads
 @_settings(120)
 @given(scenes())
-@record_slow_reads
 def test_generated_scene_round_trips_and_decodes(case: SceneCase) -> None:
     text = case.text
     note(repr(text))
-    with time_limit("loads", text):
-        scene = vrtools.loads(text)
+    scene = vrtools.loads(text)
     assert vrtools.dumps(scene) == text
-    with time_limit("decode_all", text):
-        assert scene.decode_all() == sum(len(v) for _, _, v in case.blocks)
+    assert scene.decode_all() == sum(len(v) for _, _, v in case.blocks)
     assert [(p.type, p.name) for p in scene.plugins] == case.plugins
     for type_name, name in case.plugins:
         assert len([b for t, n, b in case.blocks if (t, n) == (type_name, name)]) == len(scene[case.label(type_name, name)].blocks)
@@ -548,11 +454,9 @@ def test_generated_scene_round_trips_and_decodes(case: SceneCase) -> None:
     assert vrtools.dumps(scene) == text   # decoding touched nothing
 
 
-@fails_on_slow_reads
 @_settings(60)
 @given(st.sampled_from(["ListInt", "ListFloat", "ListVector", "ListColor"]), st.integers(0, 30),
        st.integers(0, 30), st.sampled_from(["// UVTex\n", "/* c */", "//\r\n"]), st.data())
-@record_slow_reads
 def test_comment_inside_typed_list(kind: str, n: int, at: int, comment: str, data: Any) -> None:
     """Values may hold comments (the corpus has '// UVTex' inside a List): a comment anywhere in a
     long typed text list must be read, and quickly."""
@@ -646,10 +550,8 @@ def _read_back(written: str) -> Any:
     return load_checked(text)["p"]["x"]
 
 
-@fails_on_slow_reads
 @_settings(400)
 @given(PY_VALUES)
-@record_slow_reads
 def test_written_values_read_back_equal(v: Any) -> None:
     written = format_value(v)
     note(written[:500])
@@ -672,10 +574,8 @@ HOSTILE_VALUES = st.one_of(
 )
 
 
-@fails_on_slow_reads
 @_settings(300)
 @given(HOSTILE_VALUES)
-@record_slow_reads
 def test_writer_refuses_or_round_trips(v: Any) -> None:
     try:
         written = format_value(v)
@@ -697,10 +597,8 @@ def _outside(text: str, spans: list[tuple[int, int]]) -> list[str]:
     return [text[cuts[i]:cuts[i + 1]] for i in range(0, len(cuts), 2)]
 
 
-@fails_on_slow_reads
 @_settings(100)
 @given(scenes(max_blocks=5), st.data())
-@record_slow_reads
 def test_edit_changes_only_the_edited_plugin(case: SceneCase, data: Any) -> None:
     text = case.text
     scene = load_checked(text)
@@ -780,10 +678,8 @@ def test_zipb_covers_odd_lengths() -> None:
     assert parities == {(0, 0), (0, 1), (1, 0), (1, 1)}
 
 
-@fails_on_slow_reads
 @_settings(100)
 @given(st.one_of(INT32_ARRAYS, FLOAT32_ARRAYS, VECTOR_ARRAYS), st.sampled_from(["hex", "zipc", "zipb"]))
-@record_slow_reads
 def test_codecs_round_trip_arrays_through_the_reader(arr: np.ndarray, enc: str) -> None:
     raw = arr.astype(arr.dtype.newbyteorder("<")).tobytes()
     payload = {"hex": codecs.encode_hex, "zipc": codecs.encode_zipc, "zipb": codecs.encode_zipb}[enc](raw)
@@ -856,34 +752,32 @@ def check_reader(text: str) -> None:
 
 def _check_reader(text: str) -> None:
     strict_failed = False
-    with time_limit("strict loads + decode_all", text):
-        try:
-            scene = vrtools.loads(text)
-        except VrsceneError as err:
-            strict_failed = True
-            check_error(err, text)
-        else:
-            assert vrtools.dumps(scene) == text
-            try:
-                scene.decode_all()
-            except VrsceneError as err:
-                check_error(err, text)
-    with time_limit("recovering loads", text):
-        scene = vrtools.loads(text, recover=True)
+    try:
+        scene = vrtools.loads(text)
+    except VrsceneError as err:
+        strict_failed = True
+        check_error(err, text)
+    else:
         assert vrtools.dumps(scene) == text
-        assert bool(scene.errors) == strict_failed, scene.errors
-        for err in scene.errors:
-            check_error(err, text)
         try:
             scene.decode_all()
         except VrsceneError as err:
             check_error(err, text)
-        # Writing the document item by item (as any edit does) must give back every character.
-        probe = "vrtoolsProbe"
-        while probe in scene:
-            probe += "_"
-        scene.add("TexAColor", probe, {"texture": AColor(1, 0, 0, 1)})
-        assert vrtools.dumps(scene).startswith(text)
+    scene = vrtools.loads(text, recover=True)
+    assert vrtools.dumps(scene) == text
+    assert bool(scene.errors) == strict_failed, scene.errors
+    for err in scene.errors:
+        check_error(err, text)
+    try:
+        scene.decode_all()
+    except VrsceneError as err:
+        check_error(err, text)
+    # Writing the document item by item (as any edit does) must give back every character.
+    probe = "vrtoolsProbe"
+    while probe in scene:
+        probe += "_"
+    scene.add("TexAColor", probe, {"texture": AColor(1, 0, 0, 1)})
+    assert vrtools.dumps(scene).startswith(text)
 
 
 def check_error(err: VrsceneError, text: str) -> None:
@@ -894,10 +788,8 @@ def check_error(err: VrsceneError, text: str) -> None:
     str(err)
 
 
-@fails_on_slow_reads
 @_settings(300)
 @given(st.binary(max_size=400))
-@record_slow_reads
 def test_random_bytes(data: bytes) -> None:
     check_reader(data.decode("utf-8", errors="replace"))
     with tempfile.TemporaryDirectory() as tmp:   # and the file reader, for bytes that are not UTF-8
@@ -905,16 +797,13 @@ def test_random_bytes(data: bytes) -> None:
         with open(path, "wb") as fh:
             fh.write(data)
         try:
-            with time_limit("load", data):
-                vrtools.load(path).decode_all()
+            vrtools.load(path).decode_all()
         except VrsceneError as err:
             assert err.path == path
 
 
-@fails_on_slow_reads
 @_settings(300)
 @given(st.text(max_size=200))
-@record_slow_reads
 def test_random_text(text: str) -> None:
     check_reader(text)
 
@@ -943,18 +832,14 @@ def token_soup(draw: Any) -> str:
     return "".join(out)
 
 
-@fails_on_slow_reads
 @_settings(300)
 @given(token_soup())
-@record_slow_reads
 def test_token_soup(text: str) -> None:
     check_reader(text)
 
 
-@fails_on_slow_reads
 @_settings(100)
 @given(scenes(max_blocks=3, sloppy=True))
-@record_slow_reads
 def test_sloppy_scenes(case: SceneCase) -> None:
     """Scenes whose numbers fit nowhere (9999...9, 1e999, 1.5 in a ListInt) and constructors
     holding arguments of the wrong kind: an error is fine, any other exception is not."""
@@ -969,10 +854,8 @@ def test_deep_nesting(opener: str, closer: str, depth: int) -> None:
     check_reader("P p {\n  x=" + opener * depth + "1" + closer * depth + ";\n}\n")
 
 
-@fails_on_slow_reads
 @_settings(100)
 @given(scenes(max_blocks=3), st.data())
-@record_slow_reads
 def test_mutated_generated_scenes(case: SceneCase, data: Any) -> None:
     ops = data.draw(st.lists(MUTATION, min_size=1, max_size=4), label="mutations")
     check_reader(mutate(case.text, ops))
@@ -1019,10 +902,8 @@ def mutate(text: str, ops: list[tuple[Any, ...]], marks: np.ndarray | None = Non
 
 
 @pytest.mark.skipif(not CORPUS_FILES, reason="../shared/corpus is absent")
-@fails_on_slow_reads
 @_settings(250)
 @given(st.data())
-@record_slow_reads
 def test_mutated_corpus_files(data: Any) -> None:
     path = data.draw(st.sampled_from(CORPUS_FILES), label="file")
     text, marks = _corpus_text(path)

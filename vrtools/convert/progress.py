@@ -79,13 +79,13 @@ class ProgressBar:
         self.stream = stream if stream is not None else sys.stderr
         self.width = width
         self.interval = interval
-        self.shown = -1.0                     # time of the last drawing
+        self.shown: float | None = None       # monotonic time of the last drawing (None: never drawn)
         self.open = False                     # a line is drawn and not ended yet
 
     def __call__(self, stage: str, fraction: float) -> None:
         now = time.monotonic()
         final = fraction >= 1.0
-        if not final and now - self.shown < self.interval:
+        if not final and self.shown is not None and now - self.shown < self.interval:
             return
         self.shown = now
         filled = int(round(self.width * fraction))
