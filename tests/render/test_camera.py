@@ -213,16 +213,36 @@ def test_exposure_factor_formula_and_render_scale() -> None:
     s.add("LightDome", "dome", {"color": Color(0.7, 0.7, 0.7), "dome_spherical": 1})
     s.add("CameraPhysical", "pc", {"f_number": 8.0, "shutter_speed": 125.0, "ISO": 100.0, "vignetting": 0.0})
     cs = compile_scene(s)
-    np.testing.assert_allclose(cs.exposure, k)
+    np.testing.assert_allclose(cs.exposure, 683.0 * k)          # the film holds image units: 683 cd/m^2 each
     plain = base(8, 8)
     plain.add("LightDome", "dome", {"color": Color(0.7, 0.7, 0.7), "dome_spherical": 1})
     a = render_compiled(cs, spp=2, seed=5).image
     b = render_compiled(compile_scene(plain), spp=2, seed=5).image
     assert b.min() == pytest.approx(0.7)
-    np.testing.assert_allclose(a, b * k, rtol=1e-12)
+    np.testing.assert_allclose(a, b * 683.0 * k, rtol=1e-12)
     s["pc"]["exposure"] = 2
     s["pc"]["exposure_value"] = 3.0
-    assert compile_scene(s).exposure == pytest.approx(np.full(3, 1 / (1.2 * 8)))
+    assert compile_scene(s).exposure == pytest.approx(np.full(3, 683.0 / (1.2 * 8)))
+
+
+def test_physical_camera_exposes_the_sun_in_image_units() -> None:
+    """The sunny-16 rule (f/16, 1/100 s, ISO 100 in noon sun) exposes a grey sunlit surface as a mid
+    tone: the photographic relation takes cd/m^2, the sun's radiance is in image units of 683 cd/m^2."""
+    from vrtools import Vector
+    from vrtools.render import render_scene
+    from vrtools.render.sky import LUMENS_PER_UNIT, SunParams, sun_normal_irradiance
+    from .scenes import add_mesh, color
+    s = base(8, 8, gi=False, cam=Transform(np.eye(3), (0, 0, 5)), ortho_width=1.0)
+    add_mesh(s, "plane", np.array([[-2, -2, 0], [2, -2, 0], [2, 2, 0], [-2, 2, 0]]), np.array([0, 1, 2, 0, 2, 3]),
+             "BRDFDiffuse", {"color": color(0.5)})
+    s.add("SunLight", "sun", {"up_vector": Vector(0, 0, 1)})                 # noon sun, intensity 1
+    s.add("CameraPhysical", "pc", {"f_number": 16.0, "shutter_speed": 100.0, "ISO": 100.0, "vignetting": 0.0})
+    img = render_scene(s, spp=2, seed=0).image
+    e = sun_normal_irradiance(SunParams(to_sun=np.array([0.0, 0.0, 1.0]), up=np.array([0.0, 0.0, 1.0])))
+    luminance_cd = 0.5 / np.pi * e * LUMENS_PER_UNIT                          # ~1e4 cd/m^2
+    np.testing.assert_allclose(img.mean(axis=(0, 1)), luminance_cd * physical_exposure(16.0, 0.01, 100.0),
+                               rtol=1e-4)
+    assert 0.2 < float(img.mean()) < 1.0, img.mean()                          # a mid tone, neither black nor burnt
 
 
 def test_vignetting_cos4_and_physical_fov_zoom() -> None:

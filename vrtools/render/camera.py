@@ -32,8 +32,12 @@ What is rendered, and what is approximated (each approximation warns, naming the
   CameraPhysical ``blades_rotation`` in radians. ``center_bias``, ``anisotropy``, bitmap apertures:
   warned, not rendered.
 - CameraPhysical exposure: V-Ray's own calibration constant is not published; the standard
-  saturation-based photographic relation (ISO 12232, q = 0.65: L_sat = 78 / (q S) * N^2 / t) is used,
-  i.e. the image is multiplied by t * ISO / (120 * f_number^2) (EV mode: 1 / (1.2 * 2^EV)), by the
+  saturation-based photographic relation (ISO 12232, q = 0.65: L_sat = 78 / (q S) * N^2 / t) is used.
+  That relation takes luminance in cd/m^2, while the film holds V-Ray image units, in which a radiance
+  of 1 is 683 cd/m^2 (``sky.LUMENS_PER_UNIT``, the unit the SunLight and TexSky are calibrated in), so
+  the image is multiplied by 683 * t * ISO / (120 * f_number^2) (EV mode: 683 / (1.2 * 2^EV)): at
+  f/8, 1/300 s, ISO 100 that is x0.0296, the same order as the sun's intensity_multiplier of
+  0.01-0.03 that V-Ray recommends when no physical camera exposes a sunlit scene. Then by the
   white balance gain (1 / white_balance, normalised to keep Rec.709 luminance: only the hue counts) and
   by natural vignetting cos^4(theta), blended by ``vignetting``. Warned as an approximation.
 """
@@ -47,6 +51,7 @@ import numpy as np
 
 from .bsdf import cos_sin_2pi, norm3
 from .params import Warnings, color, number, transform
+from .sky import LUMENS_PER_UNIT
 
 LENS_SHADERS = ("DomemasterStereo", "LatLongStereo")
 PROJECTIONS = ("pinhole", "spherical", "cube", "domemaster", "latlong")
@@ -60,6 +65,7 @@ CUBE_FACES = np.array([  # forward, right, up (camera space), faces left to righ
     [[0, 0, -1], [1, 0, 0], [0, 1, 0]],
 ], dtype=np.float64)
 SATURATION_K = 78.0 / 0.65   # ISO 12232 saturation-based speed: 120 (cd s / m^2)
+CD_PER_IMAGE_UNIT = LUMENS_PER_UNIT   # luminance (cd/m^2) of an image-unit radiance of 1 (sky.py)
 
 
 @dataclass
@@ -351,8 +357,9 @@ def circle_of_confusion(lens: Lens, depth: float) -> float:
 # ------------------------------------------------------------------------------------------- exposure
 
 def physical_exposure(f_number: float, shutter_time: float, iso: float) -> float:
-    """Image multiplier of a photographic exposure: t * S / (K N^2) with K = 78 / 0.65 = 120 (the
-    saturation-based ISO speed: 1 / (1.2 * 2^EV100), EV100 = log2(N^2 / t * 100 / S))."""
+    """Multiplier of a photographic exposure for luminance in cd/m^2: t * S / (K N^2) with
+    K = 78 / 0.65 = 120 (the saturation-based ISO speed: 1 / (1.2 * 2^EV100), EV100 =
+    log2(N^2 / t * 100 / S)). The film's multiplier is this times CD_PER_IMAGE_UNIT."""
     return shutter_time * iso / (SATURATION_K * f_number * f_number)
 
 
@@ -481,7 +488,8 @@ def _dof(scene: Any, pc: Any, w: Warnings, proj: str, ortho: bool) -> Lens | Non
 
 
 def _exposure(scene: Any, pc: Any, w: Warnings) -> tuple[np.ndarray, float]:
-    """(3,) multiplier and vignetting amount of the physical camera's exposure."""
+    """(3,) multiplier of the film (image units) and vignetting amount of the physical camera's
+    exposure: the photographic relation for cd/m^2 times CD_PER_IMAGE_UNIT."""
     mode = int(number(pc, "exposure", w, 1))
     if mode == 0:
         return np.ones(3), 0.0
@@ -499,9 +507,10 @@ def _exposure(scene: Any, pc: Any, w: Warnings) -> tuple[np.ndarray, float]:
         else:
             t = 1.0 / max(number(pc, "shutter_speed", w, 300.0), 1e-12)
         k = physical_exposure(max(number(pc, "f_number", w, 8.0), 1e-3), t, number(pc, "ISO", w, 200.0))
+    k *= CD_PER_IMAGE_UNIT
     w.add(f"CameraPhysical {pc.name}: exposure x{k:.4g} from the standard photographic relation "
-          "t*ISO/(120*N^2) (V-Ray's own constant is not published), white balance as a hue-only gain, "
-          "vignetting as cos^4")
+          f"t*ISO/(120*N^2) for cd/m^2 times {CD_PER_IMAGE_UNIT:g} cd/m^2 per image unit (V-Ray's own "
+          "constant is not published), white balance as a hue-only gain, vignetting as cos^4")
     gain = white_balance_gain(color(pc, "white_balance", w, (1.0, 1.0, 1.0)))
     return k * gain, max(number(pc, "vignetting", w, 1.0), 0.0)
 
