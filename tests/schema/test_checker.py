@@ -40,19 +40,84 @@ def test_unknown_parameter_with_did_you_mean() -> None:
     assert codes("BRDFVRayMtl m {\n  fresnel=1;\n}\n") == []
 
 
-def test_legacy_parameter_is_info() -> None:
+def test_a_parameter_vray_exporters_write_is_not_in_facts_info() -> None:
     scene = vrtools.loads("SettingsImageSampler s {\n  dmc_show_samples=0;\n}\n")
     (d,) = check(scene)
-    assert d.code == "VR107" and d.severity.value == "info"
+    assert d.code == "VR108" and d.severity.value == "info" and "V-Ray's own exporters write it" in d.message
+
+
+HEADER = "// V-Ray core version is 5.20.02 built at Mar  1 2022\n"
+
+
+def test_unknown_parameter_in_a_vray_export_is_info_naming_the_version() -> None:
+    text = "SettingsRTEngine e {\n  gpu_light_cache=1;\n}\n"
+    (d,) = check(vrtools.loads(HEADER + text))
+    assert (d.code, d.severity.value) == ("VR108", "info")
+    assert d.message == "parameter 'gpu_light_cache' of 'SettingsRTEngine' is not in vrtools' facts (V-Ray 5.20.02 wrote it)"
+    (d,) = check(vrtools.loads(text))          # no exporter header: a typo is likely
+    assert (d.code, d.severity.value) == ("VR102", "warning")
+
+
+def test_unknown_plugin_types_newer_vray_typo_or_third_party() -> None:
+    (d,) = check(vrtools.loads(HEADER + "SettingsMemoryTracker t {\n}\n"))
+    assert (d.code, d.severity.value) == ("VR108", "info") and "V-Ray 5.20.02 wrote it" in d.message
+    (d,) = check(vrtools.loads("SettingsMemoryTracker t {\n}\n"))
+    assert (d.code, d.severity.value) == ("VR101", "warning")
+    (d,) = check(vrtools.loads(HEADER + "BRDFVRayMtll m {\n}\n"))
+    assert d.code == "VR101" and "did you mean 'BRDFVRayMtl'" in d.message
+    (d,) = check(vrtools.loads(HEADER + "DomemasterStereo cam {\n}\n"))
+    assert d.code == "VR101" and "render nodes must have it installed" in d.message
+
+
+@pytest.mark.parametrize("text", [
+    "GeomStaticMesh m {\n  smooth_derivs=0;\n  face_mtlIDs=0;\n}\n",          # a scalar for a list
+    "SettingsOutput o {\n  frames=ListInt(120);\n}\n",                     # typed list in a LIST_LIST
+    "SettingsOutput o {\n  frames=List(1);\n}\n",
+    "SettingsOutput o {\n  frames=List(List(1, 120));\n}\n",
+    "MtlMayaRamp r {\n  color_colors=ListColor(Color(1, 0, 0));\n}\n",   # ListColor in a TEXTURE_LIST
+    "MtlMayaRamp r {\n  color_colors=List(Color(1, 0, 0));\n}\n",
+])
+def test_vray_coercions_are_no_type_error(text: str) -> None:
+    assert [d for d in check(vrtools.loads(text)) if d.code == "VR103"] == []
+
+
+def test_every_list_type_takes_one_element_and_its_typed_lists() -> None:
+    from vrtools.schema import types
+    for name, (element, typed) in types.LISTS.items():
+        assert types.accepts(name, "List"), name
+        assert all(types.accepts(name, k) for k in typed), name
+        if element is not None:
+            assert all(types.accepts(name, k) for k in types.SCALAR[element]), name
+    assert not types.accepts("INT_LIST", "string") and not types.accepts("STRING_LIST", "ListInt")
+
+
+def test_integer_in_a_boolean_is_info() -> None:
+    (d,) = check(vrtools.loads("SettingsOptions o {\n  light_doDefaultLights=2;\n}\n"))
+    assert (d.code, d.severity.value) == ("VR109", "info")
+
+
+def test_type_messages_use_vray_words() -> None:
+    (d,) = check(vrtools.loads('GeomStaticMesh m {\n  face_mtlIDs="x";\n}\n'))
+    assert d.message == "parameter 'face_mtlIDs' of 'GeomStaticMesh' takes a list of integers (or one integer), found a string"
+
+
+def test_fragment_dangling_references_are_info_unless_standalone() -> None:
+    text = "Node n {\n  geometry=mesh_from_elsewhere;\n}\n"
+    (d,) = check(vrtools.loads(text))
+    assert (d.code, d.severity.value) == ("VR201", "info") and "resolved by the including scene" in d.message
+    (d,) = check(vrtools.loads(text), standalone=True)
+    assert (d.code, d.severity.value) == ("VR201", "error")
+    (d,) = [d for d in check(vrtools.loads(text + "SettingsOutput o {\n}\n")) if d.code == "VR201"]
+    assert d.severity.value == "error"          # a scene with settings is a root scene
 
 
 def test_wrong_type() -> None:
     assert codes('RenderView v {\n  fov="wide";\n}\n') == [("VR103", 2, 7)]
     assert messages('RenderView v {\n  fov="wide";\n}\n') == [
-        "parameter 'fov' of 'RenderView' is FLOAT: expected a number, found a string"]
+        "parameter 'fov' of 'RenderView' takes a number, found a string"]
     assert codes("Node n {\n  transform=Color(1, 1, 1);\n}\n") == [("VR103", 2, 13)]
     assert codes("SettingsOutput {\n  img_width=640.5;\n}\n") == [("VR103", 2, 13)]
-    assert codes("Node n {\n  visible=2;\n}\n") == [("VR103", 2, 11)]
+    assert codes("Node n {\n  visible=2;\n}\n") == [("VR109", 2, 11)]
     # accepted forms: ints for floats, integral floats for ints, TransformHex, texture polymorphism
     ok = ("RenderView v {\n  fov=1;\n  transform=TransformHex(\"" + "0" * 128 + "\");\n}\n"
           "SettingsOutput {\n  img_width=640.0;\n}\n"
@@ -134,20 +199,16 @@ def test_plugin_get_falls_back_to_the_schema_default() -> None:
 
 
 @needs_corpus
-def test_corpus_has_no_schema_error_that_is_not_real(capsys: pytest.CaptureFixture[str]) -> None:
+def test_no_schema_error_on_any_real_export(capsys: pytest.CaptureFixture[str]) -> None:
+    """V-Ray wrote and rendered every corpus file: whatever the checker says of them is not an error."""
     counts: collections.Counter[str] = collections.Counter()
-    unexpected = []
+    errors = []
     for path in corpus_files("vrscene", "*.vrscene"):
         scene = vrtools.load(path, include_root=CORPUS / "vrscene")
         for d in check(scene):
-            counts[f"{d.code} {d.name}"] += 1
-            if d.code == "VR201":  # only fragments meant to be included leave references dangling
-                assert path.name == "preview_nodes.vrscene", d
-            elif d.code == "VR101":  # non-V-Ray 'Asset' blocks and third-party camera shaders
-                assert d.message.split("'")[1] in {"Asset", "DomemasterStereo", "LatLongStereo"}, d
-            elif d.severity.value != "info":
-                unexpected.append(str(d))
+            counts[f"{d.severity.value} {d.code}"] += 1
+            if d.severity.value == "error":
+                errors.append(str(d))
     with capsys.disabled():
         print("\ncorpus schema diagnostics:", dict(sorted(counts.items())))
-    assert unexpected == []
-    assert counts["VR107 legacy-parameter"] > 0
+    assert errors == []

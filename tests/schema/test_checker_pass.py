@@ -82,7 +82,7 @@ def test_interpolate_keys_get_every_value_check() -> None:
     head = "BRDFVRayMtl m {\n  "
     assert found(head + "reflect_glossiness=interpolate((0, 0.5), (1, 1));\n}\n") == []
     cases = [("reflect_glossiness=interpolate((0, 0.5), (1, 1.5));", "VR105", "1.5"),
-             ("fresnel=interpolate((0, 1), (1, 2));", "VR103", "2)"),
+             ("fresnel=interpolate((0, 1), (1, 2));", "VR109", "2)"),
              ("reflect_subdivs=interpolate((0, 8), (1, 8.5));", "VR103", "8.5"),
              ("brdf_type=interpolate((0, 4), (1, 3));", "VR104", "3)"),
              ("reflect_glossiness=interpolate((0, Color(1, 1, 1)));", "VR103", "Color")]

@@ -34,7 +34,7 @@ def test_every_fact_plugin_and_parameter_is_kept() -> None:
     for raw in facts:
         s = spec(raw["id"])
         assert s is not None and s.category == raw["category"] and s.current == raw["current"]
-        assert [p["name"] for p in raw["params"]] == [n for n in s.params if not s.params[n].legacy][:len(raw["params"])]
+        assert [p["name"] for p in raw["params"]] == [n for n in s.params if not s.params[n].exporter_written][:len(raw["params"])]
         assert list(s.outputs) == [o["name"] for o in raw["outputs"]]
 
 
@@ -76,7 +76,7 @@ def test_every_default_parses_as_its_own_type() -> None:
     for name in plugin_names():
         s = spec(name)
         for p in s.params.values():
-            if p.default is None or p.legacy:
+            if p.default is None or p.exporter_written:
                 continue
             text = format_value(p.default)
             doc, node = parse_value_text(text)

@@ -46,8 +46,8 @@ def test_fix_settings_camera_fov_minus_one_is_a_sentinel() -> None:
 def test_fix_legacy_plugins_and_parameters_from_real_exports() -> None:
     s = spec("SettingsPhotonMap")
     assert s is not None and not s.params_known and s.category == "SETTINGS"
-    assert spec("SettingsImageSampler").params["dmc_show_samples"].legacy
-    assert not spec("SettingsImageSampler").params["dmc_minSubdivs"].legacy
+    assert spec("SettingsImageSampler").params["dmc_show_samples"].exporter_written
+    assert not spec("SettingsImageSampler").params["dmc_minSubdivs"].exporter_written
 
 
 def test_units_and_singletons() -> None:

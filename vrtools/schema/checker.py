@@ -2,9 +2,14 @@
 
 Works on the syntax (value kinds, references) and on scalar values only: checking never decodes
 a payload. Codes (never reused): VR101 unknown-plugin, VR102 unknown-parameter, VR103 wrong-type,
-VR104 bad-enum, VR105 out-of-range, VR106 duplicate-singleton, VR107 legacy-parameter,
-VR201 dangling-reference,
-VR202 wrong-kind-reference, VR203 unknown-output.
+VR104 bad-enum, VR105 out-of-range, VR106 duplicate-singleton, VR108 not-in-facts, VR109 integer-boolean,
+VR201 dangling-reference, VR202 wrong-kind-reference, VR203 unknown-output. (VR107 legacy-parameter is
+retired: no fact says in which V-Ray version a parameter was dropped, and V-Ray 5 still writes the
+parameters it named.)
+
+What V-Ray loads and renders is valid by definition, so the type model follows V-Ray's coercions
+(``types``) and the facts are treated as lagging V-Ray: a plugin or parameter the facts lack, in a
+file a V-Ray exporter wrote (its header names the version), is information (VR108), never a warning.
 
 Speed: :func:`check_pass` reads every parameter once, block by block, and also returns the names
 each plugin's parameters refer to (the linter's reference graph), so nothing walks the scene twice.
@@ -15,16 +20,19 @@ Valid numbers, strings, leaf constructors and ``interpolate`` of those are settl
 from __future__ import annotations
 
 import difflib
+import re
 from collections import defaultdict
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Iterator
 
 from ..diagnostics import Diagnostic, Severity, SourceLoc
 from ..parse.decode import HEX_LAYOUT, key_values, references, value_kind
+from ..parse.info import header_info
 from ..parse.scene import ParamEntry, Plugin, Scene
 from ..parse.syntax import Document, VCall, VName, VNode, VNumber, VString, VTextList, VTuple
 from . import overlay, types
-from .spec import ParamSpec, PluginSpec, spec, suggest_plugins
+from .spec import ParamSpec, PluginSpec, plugin_names, spec, suggest_plugins
 
 
 @dataclass(frozen=True)
@@ -44,10 +52,11 @@ OUT_OF_RANGE = Code("VR105", "out-of-range", Severity.WARNING)
 DUPLICATE_SINGLETON = Code("VR106", "duplicate-singleton", Severity.ERROR)
 DANGLING_REFERENCE = Code("VR201", "dangling-reference", Severity.ERROR)
 WRONG_KIND_REFERENCE = Code("VR202", "wrong-kind-reference", Severity.ERROR)
-LEGACY_PARAMETER = Code("VR107", "legacy-parameter", Severity.INFO)
+NOT_IN_FACTS = Code("VR108", "not-in-facts", Severity.INFO)
+INTEGER_BOOLEAN = Code("VR109", "integer-boolean", Severity.INFO)
 UNKNOWN_OUTPUT = Code("VR203", "unknown-output", Severity.ERROR)
 CODES = [UNKNOWN_PLUGIN, UNKNOWN_PARAMETER, WRONG_TYPE, BAD_ENUM, OUT_OF_RANGE, DUPLICATE_SINGLETON,
-         LEGACY_PARAMETER, DANGLING_REFERENCE, WRONG_KIND_REFERENCE, UNKNOWN_OUTPUT]
+         NOT_IN_FACTS, INTEGER_BOOLEAN, DANGLING_REFERENCE, WRONG_KIND_REFERENCE, UNKNOWN_OUTPUT]
 
 
 def pointer(plugin: Plugin, param: str | None = None) -> str:
@@ -77,12 +86,13 @@ class _LazyPointer:
         self.plugin, self.param = plugin, param
 
 
-def _diag(code: Code, message: str, loc: "SourceLoc | _LazyLoc | None", ptr: "str | _LazyPointer") -> Diagnostic:
+def _diag(code: Code, message: str, loc: "SourceLoc | _LazyLoc | None", ptr: "str | _LazyPointer",
+          severity: Severity | None = None) -> Diagnostic:
     if isinstance(loc, _LazyLoc):
         loc = loc.resolve()
     if isinstance(ptr, _LazyPointer):
         ptr = pointer(ptr.plugin, ptr.param)
-    return Diagnostic(code.code, code.name, code.severity, message, loc, ptr)
+    return Diagnostic(code.code, code.name, severity or code.severity, message, loc, ptr)
 
 
 def _number(entry: ParamEntry, node: VNumber) -> int | float:
@@ -113,7 +123,7 @@ def _check_value(plugin: Plugin, entry: ParamEntry, ps: ParamSpec) -> Iterator[D
         kind = value_kind(entry.document, value_node)
         loc = _LazyLoc(entry, value_node.start)
         if not types.accepts(ps.type, kind):
-            yield _diag(WRONG_TYPE, f"parameter '{name}' of '{plugin.type}' is {ps.type}: expected "
+            yield _diag(WRONG_TYPE, f"parameter '{name}' of '{plugin.type}' takes "
                         f"{types.describe(ps.type)}, found {types.kind_name(kind)}", loc, ptr)
             continue
         if not isinstance(value_node, VNumber):
@@ -121,13 +131,14 @@ def _check_value(plugin: Plugin, entry: ParamEntry, ps: ParamSpec) -> Iterator[D
         value = _number(entry, value_node)
         if ps.type in ("INT", "ENUM", "BOOL") and isinstance(value, float):
             if not value.is_integer():
-                yield _diag(WRONG_TYPE, f"parameter '{name}' of '{plugin.type}' is {ps.type}: expected "
-                            f"an integer, found {value:g}", loc, ptr)
+                yield _diag(WRONG_TYPE, f"parameter '{name}' of '{plugin.type}' takes "
+                            f"{types.type_name(ps.type)}, found {value:g}", loc, ptr)
                 continue
             value = int(value)
         if ps.type == "BOOL" and value not in (0, 1):
-            yield _diag(WRONG_TYPE, f"parameter '{name}' of '{plugin.type}' is BOOL: expected 0 or 1, "
-                        f"found {value}", loc, ptr)
+            yield _diag(INTEGER_BOOLEAN, f"parameter '{name}' of '{plugin.type}' is a boolean in vrtools' "
+                        f"facts and is {value} here: V-Ray reads booleans as integers, so this may be a "
+                        "mode the facts do not list", loc, ptr)
         elif ps.type == "ENUM" and ps.enum and not _enum_ok(ps, value):
             allowed = ", ".join(f"{v} ({label})" for v, label in ps.enum)
             yield _diag(BAD_ENUM, f"parameter '{name}' of '{plugin.type}' has no value {value}: "
@@ -203,8 +214,10 @@ def _enum_ok(ps: ParamSpec, value: int | float | str) -> bool:
 
 
 def _check_refs(scene: Scene, plugin: Plugin, entry: ParamEntry, ps: ParamSpec | None,
-                refs: list[tuple[str, str | None, int]], names: "_Names") -> Iterator[Diagnostic]:
-    """Dangling, wrong-kind and unknown-output references among ``refs`` (the parameter's)."""
+                refs: list[tuple[str, str | None, int]], names: "_Names",
+                fragment: bool = False) -> Iterator[Diagnostic]:
+    """Dangling, wrong-kind and unknown-output references among ``refs`` (the parameter's). In a
+    fragment (a file meant to be included), a dangling reference is information."""
     ptr = _LazyPointer(plugin, entry.param.name)
     rule = accepts_for(plugin.type, ps) if ps is not None else None
     for target_name, output, offset in refs:
@@ -213,8 +226,14 @@ def _check_refs(scene: Scene, plugin: Plugin, entry: ParamEntry, ps: ParamSpec |
         if target is None:
             close = difflib.get_close_matches(target_name, names.get(), n=1, cutoff=0.75)
             hint = f"; did you mean '{close[0]}'" if close else ""
-            yield _diag(DANGLING_REFERENCE, f"parameter '{entry.param.name}' of '{plugin.label}' refers to "
-                        f"'{target_name}', which is not defined{hint}", loc, ptr)
+            if fragment:
+                yield _diag(DANGLING_REFERENCE, f"parameter '{entry.param.name}' of '{plugin.label}' refers to "
+                            f"'{target_name}', which is not defined here: resolved by the including scene "
+                            f"(this file has no settings or RenderView, so it is linted as a fragment; "
+                            f"--standalone checks it as a whole scene){hint}", loc, ptr, Severity.INFO)
+            else:
+                yield _diag(DANGLING_REFERENCE, f"parameter '{entry.param.name}' of '{plugin.label}' refers to "
+                            f"'{target_name}', which is not defined{hint}", loc, ptr)
             continue
         tspec = spec(target.type)
         if output is not None and tspec is not None and output not in tspec.outputs \
@@ -287,17 +306,71 @@ class SchemaPass:
     outgoing: dict[int, set[str]]
 
 
-def check(scene: Scene) -> list[Diagnostic]:
-    """All schema findings of a scene, sorted by position."""
-    return check_pass(scene).diagnostics
+def check(scene: Scene, standalone: bool = False) -> list[Diagnostic]:
+    """All schema findings of a scene, sorted by position (see :func:`check_pass`)."""
+    return check_pass(scene, standalone).diagnostics
 
 
-def check_pass(scene: Scene) -> SchemaPass:
+def is_fragment(scene: Scene) -> bool:
+    """A scene that is clearly meant to be included: no Settings* plugin and no RenderView, only
+    geometry, materials, nodes and the like (V-Ray exporters write such files per plugin kind)."""
+    return not any(p.type == "RenderView" or p.type.startswith("Settings") for p in scene.live_plugins())
+
+
+def written_by(doc: Document) -> str | None:
+    """The V-Ray version a V-Ray exporter wrote in ``doc``'s header, or None (hand-written or
+    generated by another tool)."""
+    cached = _WRITTEN_BY.get(id(doc))
+    if cached is None or cached[0] is not doc:
+        cached = (doc, header_info(doc.text).get("vray_version"))
+        _WRITTEN_BY[id(doc)] = cached
+    return cached[1]
+
+
+_WRITTEN_BY: dict[int, tuple[Document, str | None]] = {}
+
+
+def _family(name: str) -> str:
+    """The first word of a CamelCase plugin type: 'Settings' of SettingsOutput, 'BRDF' of BRDFDiffuse."""
+    m = _FIRST_WORD.match(name)
+    return m.group(0) if m else name
+
+
+_FIRST_WORD = re.compile(r"[A-Z]+(?=[A-Z][a-z])|[A-Z]?[a-z0-9]+|[A-Z]+")
+
+
+@lru_cache(maxsize=1)
+def _vray_families() -> frozenset[str]:
+    """The first words of every plugin type in the facts: V-Ray's own naming families."""
+    return frozenset(_family(n) for n in plugin_names())
+
+
+def _unknown_plugin(plugin: Plugin, version: str | None) -> Diagnostic:
+    """An unknown plugin type, told apart as a likely typo, a plugin of a V-Ray newer than the
+    facts, or a third-party plugin the render nodes must have installed."""
+    close = [c for c in suggest_plugins(plugin.type, 1)
+             if difflib.SequenceMatcher(None, c.lower(), plugin.type.lower()).ratio() >= 0.8]
+    if _family(plugin.type) in _vray_families():
+        if version is not None and not close:
+            return _diag(NOT_IN_FACTS, f"plugin type '{plugin.type}' is not in vrtools' facts (V-Ray {version} "
+                         "wrote it); its parameters are not checked", plugin.loc, pointer(plugin))
+        hint = f"; did you mean '{close[0]}'" if close else ""
+        return _diag(UNKNOWN_PLUGIN, f"unknown plugin type '{plugin.type}'{hint}", plugin.loc, pointer(plugin))
+    if close:
+        return _diag(UNKNOWN_PLUGIN, f"unknown plugin type '{plugin.type}'; did you mean '{close[0]}'",
+                     plugin.loc, pointer(plugin))
+    return _diag(UNKNOWN_PLUGIN, f"plugin type '{plugin.type}' is not part of V-Ray (a third-party plugin?): "
+                 "the render nodes must have it installed, or V-Ray skips it", plugin.loc, pointer(plugin))
+
+
+def check_pass(scene: Scene, standalone: bool = False) -> SchemaPass:
     """The schema findings and the reference names of every plugin, in one walk over the syntax.
 
     Parameters are read block by block (no per-parameter index is built); the common valid values
     (numbers, strings, leaf constructors, ``interpolate`` of those) are settled without building
-    anything, and only the others get the full value and reference checks."""
+    anything, and only the others get the full value and reference checks. Unless ``standalone``,
+    a scene that :func:`is_fragment` gets its dangling references as information."""
+    fragment = not standalone and is_fragment(scene)
     out: list[Diagnostic] = []
     outgoing: dict[int, set[str]] = {}
     names = _Names(scene)
@@ -307,11 +380,7 @@ def check_pass(scene: Scene) -> SchemaPass:
         params: dict[str, ParamSpec] | None = None
         report_unknown = False
         if pspec is None:
-            close = [c for c in suggest_plugins(plugin.type, 1)
-                     if difflib.SequenceMatcher(None, c.lower(), plugin.type.lower()).ratio() >= 0.8]
-            hint = f"; did you mean '{close[0]}'" if close else ""
-            out.append(_diag(UNKNOWN_PLUGIN, f"unknown plugin type '{plugin.type}'{hint}", plugin.loc,
-                             pointer(plugin)))
+            out.append(_unknown_plugin(plugin, written_by(plugin.blocks[0][0])))
         else:
             if pspec.singleton:
                 singletons[plugin.type].append(plugin)
@@ -327,17 +396,13 @@ def check_pass(scene: Scene) -> SchemaPass:
                 if param.deleted:
                     continue
                 ps = params.get(param.name) if params is not None else None
-                if ps is not None and ps.legacy:
-                    out.append(_diag(LEGACY_PARAMETER, f"parameter '{param.name}' of '{plugin.type}' is "
-                                     "written by older V-Ray exporters and ignored by current V-Ray",
+                if ps is not None and ps.exporter_written:
+                    out.append(_diag(NOT_IN_FACTS, f"parameter '{param.name}' of '{plugin.type}' is not in "
+                                     "vrtools' facts (V-Ray's own exporters write it)",
                                      ParamEntry(doc, block, param).loc, pointer(plugin, param.name)))
                     ps = None
                 elif ps is None and report_unknown:
-                    close = pspec.suggest(param.name)  # type: ignore[union-attr]
-                    hint = f"; did you mean '{close}'" if close else ""
-                    out.append(_diag(UNKNOWN_PARAMETER, f"unknown parameter '{param.name}' for plugin "
-                                     f"'{plugin.type}'{hint}", ParamEntry(doc, block, param).loc,
-                                     pointer(plugin, param.name)))
+                    out.append(_unknown_parameter(plugin, pspec, ParamEntry(doc, block, param)))  # type: ignore[arg-type]
                 node = param.value
                 if node is None:
                     continue  # nothing written to check (an added parameter)
@@ -364,7 +429,8 @@ def check_pass(scene: Scene) -> SchemaPass:
                     else:
                         out.extend(_check_value(plugin, ParamEntry(doc, block, param), ps))
                 if refs:
-                    out.extend(_check_refs(scene, plugin, ParamEntry(doc, block, param), ps, refs, names))
+                    out.extend(_check_refs(scene, plugin, ParamEntry(doc, block, param), ps, refs, names,
+                                           fragment))
     for type_name, plugins in singletons.items():
         first = plugins[0]
         for extra in plugins[1:]:
@@ -372,6 +438,20 @@ def check_pass(scene: Scene) -> SchemaPass:
                              f"defined again as '{extra.label}' (first as '{first.label}' at {first.loc})",
                              extra.loc, pointer(extra)))
     return SchemaPass(sorted(out, key=_sort_key), outgoing)
+
+
+def _unknown_parameter(plugin: Plugin, pspec: PluginSpec, entry: ParamEntry) -> Diagnostic:
+    """A parameter the facts do not list: information when a V-Ray exporter wrote the file (the
+    facts lag V-Ray), else a warning with the closest known name (a typo is likely)."""
+    name = entry.param.name
+    version = written_by(entry.document)
+    if version is not None:
+        return _diag(NOT_IN_FACTS, f"parameter '{name}' of '{plugin.type}' is not in vrtools' facts "
+                     f"(V-Ray {version} wrote it)", entry.loc, pointer(plugin, name))
+    close = pspec.suggest(name)
+    hint = f"; did you mean '{close}'" if close else ""
+    return _diag(UNKNOWN_PARAMETER, f"unknown parameter '{name}' for plugin '{plugin.type}'{hint}", entry.loc,
+                 pointer(plugin, name))
 
 
 def _sort_key(d: Diagnostic) -> tuple:

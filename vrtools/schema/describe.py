@@ -43,8 +43,8 @@ def param_dict(p: ParamSpec) -> dict[str, Any]:
         d["file"] = True
     if p.sentinels:
         d["special_values"] = {str(v): meaning for v, meaning in p.sentinels}
-    if p.legacy:
-        d["legacy"] = True
+    if p.exporter_written:
+        d["not_in_facts"] = True
     return d
 
 
@@ -86,8 +86,8 @@ def plugin_text(s: PluginSpec) -> list[str]:
             extra.append("; ".join(f"{v:g} = {m}" for v, m in p.sentinels))
         if p.is_file:
             extra.append("file")
-        if p.legacy:
-            extra.append("legacy (older exporters)")
+        if p.exporter_written:
+            extra.append("not in the facts (V-Ray's exporters write it)")
         rows.append((p.name, p.type, default_text(p), "  ".join(extra)))
     if rows:
         w0 = max(len(r[0]) for r in rows)

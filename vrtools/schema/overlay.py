@@ -212,9 +212,10 @@ LEGACY_PLUGINS: dict[str, tuple[str, str]] = {
     "SettingsPhotonMap": ("SETTINGS", "photon map settings written by V-Ray 2 and 3 exporters"),
 }
 
-#: Parameters that V-Ray's own older exporters write and current V-Ray no longer lists. They are
-#: reported as legacy (info), not as unknown.
-LEGACY_PARAMS: frozenset[tuple[str, str]] = frozenset({
+#: Parameters that V-Ray's own exporters write (V-Ray 2 to 5) and the facts do not list. They are
+#: reported as not in the facts (info, VR108), never as unknown, and never removed by a fix: V-Ray 5
+#: still writes ``SettingsRTEngine.enable_mask`` and ``SettingsDMCSampler.div_shade_subdivs``.
+EXPORTER_PARAMS: frozenset[tuple[str, str]] = frozenset({
     ("SettingsImageSampler", "dmc_show_samples"), ("SettingsImageSampler", "subdivision_show_samples"),
     ("SunLight", "shadow_color_tex"), ("SettingsRTEngine", "enable_mask"),
     ("SettingsDMCSampler", "div_shade_subdivs"), ("SettingsIrradianceMap", "blur_gi"),

@@ -32,7 +32,7 @@ class ParamSpec:
     unit: str | None = None
     is_file: bool = False
     sentinels: tuple[tuple[float, str], ...] = ()
-    legacy: bool = False
+    exporter_written: bool = False   # not in the facts; V-Ray's own exporters write it (overlay)
 
     @cached_property
     def enum_values(self) -> frozenset[int | str]:
@@ -114,9 +114,9 @@ def _build(name: str, body: dict[str, Any]) -> PluginSpec:
             count=p.get("count"), unit=overlay.UNITS.get((name, pname)),
             is_file=(name, pname) in overlay.FILE_PARAMS,
             sentinels=tuple(overlay.SENTINELS.get((name, pname), {}).items()))
-    for plugin, pname in overlay.LEGACY_PARAMS:
+    for plugin, pname in overlay.EXPORTER_PARAMS:
         if plugin == name and pname not in params:
-            params[pname] = ParamSpec(plugin=name, name=pname, type="UNKNOWN", default=None, legacy=True)
+            params[pname] = ParamSpec(plugin=name, name=pname, type="UNKNOWN", default=None, exporter_written=True)
     return PluginSpec(name, body["category"], body["current"], params, dict(body["outputs"]))
 
 
