@@ -561,7 +561,7 @@ def _scene_files(paths: tuple[str, ...]) -> list[str]:
 @click.option("--list-rules", is_flag=True, help="List every rule and exit.")
 @click.option("--markdown", is_flag=True, help="With --list-rules: the docs/rules.md catalogue.")
 @click.option("--exit-zero", is_flag=True, help="Exit 0 even when there are findings.")
-@click.option("--fail-on", type=click.Choice(["info", "warning", "error"]), default="info", show_default=True,
+@click.option("--fail-on", type=click.Choice(["info", "warning", "error"]), default="error", show_default=True,
               help="Lowest severity that makes the exit code 1.")
 @click.option("-q", "--quiet", is_flag=True, help="No summary line.")
 @handle_errors
@@ -621,7 +621,13 @@ def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...
     if fix or diff:
         relinted = []
         for r in results:
-            applied = engine.apply_fixes(r, unsafe=unsafe_fixes)
+            plan = engine.plan_fixes(r, unsafe=unsafe_fixes)
+            for a, b in plan.conflicts:
+                click.echo(f"vrtool: {r.path}: fixes conflict, neither applied: '{a.description}' and "
+                           f"'{b.description}'", err=True)
+            for fix in plan.apply:
+                fix.apply()
+            applied = plan.apply
             changes = engine.fixed_documents(r.scene)
             if diff:
                 for path, (old, new) in changes.items():

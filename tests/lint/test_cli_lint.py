@@ -17,7 +17,7 @@ from vrtools.lint.report import rules_markdown
 
 from ..conftest import REPO, VALID
 
-BAD = "RenderView v {\n  fov=\"x\";\n}\nSettingsImageSampler s {\n  dmc_show_samples=0;\n}\n"
+BAD = "RenderView v {\n  fov=\"x\";\n}\nSettingsRaycaster s {\n  embreeUse=0;\n}\n"
 
 
 def run(*args: str, cwd: Path | None = None) -> tuple[int, str, str]:
@@ -34,15 +34,16 @@ def run(*args: str, cwd: Path | None = None) -> tuple[int, str, str]:
 def test_text_output_and_exit_codes(tmp_path: Path) -> None:
     f = tmp_path / "s.vrscene"
     f.write_text(BAD)
-    code, out, _ = run("--select", "VR103,VR107", str(f), cwd=tmp_path)
+    code, out, _ = run("--select", "VR103,VR309", str(f), cwd=tmp_path)
     assert code == 1
     assert out.splitlines()[:2] == [
-        f"{f}:2:7: VR103 parameter 'fov' of 'RenderView' is FLOAT: expected a number, found a string",
-        f"{f}:5:3: VR107 parameter 'dmc_show_samples' of 'SettingsImageSampler' is written by older V-Ray "
-        "exporters and ignored by current V-Ray [*]"]
+        f"{f}:2:7: VR103 parameter 'fov' of 'RenderView' takes a number, found a string",
+        f"{f}:5:13: VR309 'SettingsRaycaster.embreeUse' is 0: the guide recommends 1, Embree makes ray "
+        "tracing faster [*]"]
     assert out.splitlines()[-1] == "Found 2 findings; 1 fixable with --fix."
     assert run("--select", "VR103", "--exit-zero", str(f), cwd=tmp_path)[0] == 0
-    assert run("--select", "VR107", "--fail-on", "warning", str(f), cwd=tmp_path)[0] == 0
+    assert run("--select", "VR309", str(f), cwd=tmp_path)[0] == 0               # warnings pass by default
+    assert run("--select", "VR309", "--fail-on", "warning", str(f), cwd=tmp_path)[0] == 1
     clean = tmp_path / "clean.vrscene"
     clean.write_text("RenderView v {\n  fov=0.8;\n}\n")
     assert run("--select", "VR1", str(clean), cwd=tmp_path)[0] == 0
@@ -61,16 +62,16 @@ def test_json_sarif_github(tmp_path: Path) -> None:
     _, out, _ = run("--select", "VR103", "--output-format", "json", str(f), cwd=tmp_path)
     (d,) = json.loads(out)
     assert (d["code"], d["line"], d["column"], d["pointer"]) == ("VR103", 2, 7, "RenderView@v/fov")
-    _, out, _ = run("--select", "VR103,VR107", "--output-format", "sarif", str(f), cwd=tmp_path)
+    _, out, _ = run("--select", "VR103,VR309", "--output-format", "sarif", str(f), cwd=tmp_path)
     sarif = json.loads(out)
     assert sarif["version"] == "2.1.0"
     run0 = sarif["runs"][0]
     ids = [r["id"] for r in run0["tool"]["driver"]["rules"]]
-    assert ids == ["VR103", "VR107"] and run0["tool"]["driver"]["rules"][0]["help"]["text"].startswith("VR103")
+    assert ids == ["VR103", "VR309"] and run0["tool"]["driver"]["rules"][0]["help"]["text"].startswith("VR103")
     res = run0["results"][0]
     assert res["ruleId"] == "VR103" and res["level"] == "error" and res["ruleIndex"] == 0
     assert res["locations"][0]["physicalLocation"]["region"] == {"startLine": 2, "startColumn": 7}
-    assert run0["results"][1]["level"] == "note"
+    assert run0["results"][1]["level"] == "warning"
     _, out, _ = run("--select", "VR103", "--output-format", "github", str(f), cwd=tmp_path)
     assert out.startswith(f"::error file={f},line=2,col=7,title=VR103 wrong-type::parameter 'fov'")
 
@@ -78,12 +79,12 @@ def test_json_sarif_github(tmp_path: Path) -> None:
 def test_fix_diff_and_statistics(tmp_path: Path) -> None:
     f = tmp_path / "s.vrscene"
     f.write_text(BAD)
-    code, out, _ = run("--select", "VR107", "--diff", str(f), cwd=tmp_path)
-    assert code == 1 and "-  dmc_show_samples=0;" in out and f.read_text() == BAD
-    code, out, _ = run("--select", "VR107", "--statistics", str(f), cwd=tmp_path)
-    assert out.splitlines()[0].split() == ["1", "VR107", "legacy-parameter", "[*]", "1", "fixable"]
-    code, out, _ = run("--select", "VR107", "--fix", str(f), cwd=tmp_path)
-    assert code == 0 and f.read_text() == BAD.replace("  dmc_show_samples=0;\n", "")
+    code, out, _ = run("--select", "VR309", "--diff", str(f), cwd=tmp_path)
+    assert code == 1 and "-  embreeUse=0;" in out and "+  embreeUse=1;" in out and f.read_text() == BAD
+    code, out, _ = run("--select", "VR309", "--statistics", str(f), cwd=tmp_path)
+    assert out.splitlines()[0].split() == ["1", "VR309", "embree-off", "[*]", "1", "fixable"]
+    code, out, _ = run("--select", "VR309", "--fix", str(f), cwd=tmp_path)
+    assert code == 0 and f.read_text() == BAD.replace("embreeUse=0;", "embreeUse=1;")
     assert [p.name for p in tmp_path.iterdir()] == ["s.vrscene"]
 
 
@@ -94,7 +95,7 @@ def test_folder_lints_roots_and_reports_included_files_once(tmp_path: Path) -> N
 
 def test_list_rules_and_docs_are_current() -> None:
     code, out, _ = run("--list-rules")
-    assert code == 0 and re.search(r"^VR107  \[\*\]  legacy-parameter", out, re.M)
+    assert code == 0 and re.search(r"^VR309  \[\*\]  embree-off", out, re.M)
     docs = REPO / "docs" / "rules.md"
     assert docs.read_text() == rules_markdown(), "docs/rules.md is stale: run vrtool lint --list-rules --markdown > docs/rules.md"
 

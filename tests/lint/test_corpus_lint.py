@@ -1,46 +1,77 @@
-"""Lint every real V-Ray export in ../shared/corpus with every rule: nothing crashes, the per-rule
-counts go to the test output, and the findings are the ones checked by hand (see the note per code)."""
+"""Invariants that hold for every real V-Ray export in ../shared/corpus (and for the ones nobody here
+has seen): V-Ray wrote and rendered these files, so
+
+- no error-severity finding from any rule, linted alone or as a folder (as ``vrtool lint`` does);
+- ``--fix`` and ``--fix --unsafe-fixes`` never fail, converge (a second run changes nothing), and
+  leave files ``vrtool verify`` accepts;
+- safe fixes delete no parameter and no plugin (V-Ray reads what V-Ray wrote).
+
+No list of expected codes per file: the corpus grows, and these must hold on any real export.
+"""
 
 from __future__ import annotations
 
 import collections
+import shutil
+from pathlib import Path
 
 import pytest
+from click.testing import CliRunner
 
+import vrtools
+from vrtools.cli import main
 from vrtools.lint import LintConfig, lint_file
 
-from ..conftest import corpus_files, needs_corpus
+from ..conftest import CORPUS, corpus_files, needs_corpus
 
 pytestmark = needs_corpus
-
-#: Codes the hand check accepted on the corpus, with the reason (any other code fails the test).
-EXPECTED = {
-    "VR101": "non-V-Ray 'Asset' blocks (Blender presets) and third-party camera shaders",
-    "VR107": "parameters older V-Ray exporters write and current V-Ray dropped",
-    "VR201": "references from preview_nodes.vrscene, a fragment that preview.vrscene includes",
-    "VR204": "unused materials in the Blender preview library",
-    "VR404": "the Blender preview scene has nodes and settings but no RenderView",
-    "VR301": "MtlDiffuse and MtlBump in Blender presets and templates",
-    "VR302": "image sampler types 0 and 2 in Blender templates",
-    "VR303": "a Blender preview Node using MtlMulti directly",
-    "VR304": "gamma 1 / adaptation_only 0 in V-Ray 2-era and Blender scenes; hazelden has no color mapping",
-    "VR305": "min_shade_rate unset (V-Ray 2 exports) or 2 (fabric)",
-    "VR306": "fabric's dmc_minSubdivs=2",
-    "VR307": "DMC samplers leaving use_local_subdivs at its default on, and local subdivs overrides",
-    "VR308": "hazelden and vray2_DomemasterStereo render with GI off",
-    "VR601": "reflective BRDFVRayMtl with Fresnel off",
-    "VR605": "deliberate shadowless fill lights in Blender previews (info)",
-}
+SCENES = corpus_files("vrscene", "*.vrscene")
 
 
-def test_lint_the_corpus_with_every_rule(capsys: pytest.CaptureFixture[str]) -> None:
+def _errors(diagnostics) -> list[str]:
+    return [str(d) for d in diagnostics if d.severity.value == "error"]
+
+
+def test_no_error_on_any_real_export_linted_alone(capsys: pytest.CaptureFixture[str]) -> None:
     counts: collections.Counter[str] = collections.Counter()
-    for path in corpus_files("vrscene", "*.vrscene"):
+    errors = []
+    for path in SCENES:
         result = lint_file(str(path), LintConfig(select=["ALL"]))
-        for d in result.diagnostics:
-            counts[f"{d.code} {d.name}"] += 1
+        counts.update(f"{d.severity.value} {d.code}" for d in result.diagnostics)
+        errors += _errors(result.diagnostics)
     with capsys.disabled():
-        print("\ncorpus lint findings per rule:", dict(sorted(counts.items())))
-    unexpected = {k for k in counts if k.split()[0] not in EXPECTED}
-    assert not unexpected, unexpected
-    assert sum(counts.values()) > 0
+        print("\ncorpus lint findings per severity and rule:", dict(sorted(counts.items())))
+    assert errors == []
+
+
+def test_the_corpus_folder_lints_with_exit_0() -> None:
+    r = CliRunner().invoke(main, ["lint", "--select", "ALL", "--output-format", "json", str(CORPUS / "vrscene")])
+    assert r.exit_code == 0, r.output[-3000:]
+
+
+def _params(root: Path) -> set[tuple[str, str, str]]:
+    """(file, plugin, parameter) of every parameter of every file below ``root``."""
+    out = set()
+    for path in root.rglob("*.vrscene"):
+        scene = vrtools.load(path, follow_includes=False, recover=True)
+        for plugin in scene.live_plugins():
+            out.update((str(path.relative_to(root)), plugin.label, e.param.name) for e in plugin.entries())
+    return out
+
+
+@pytest.mark.parametrize("unsafe", [False, True], ids=["fix", "unsafe-fixes"])
+def test_fixes_converge_verify_and_never_raise(tmp_path: Path, unsafe: bool) -> None:
+    root = tmp_path / "vrscene"
+    shutil.copytree(CORPUS / "vrscene", root)
+    before = _params(root)
+    args = ["lint", "--select", "ALL", "--fix", "--exit-zero", "-q", *(["--unsafe-fixes"] if unsafe else [])]
+    first = CliRunner().invoke(main, [*args, str(root)])
+    assert first.exit_code == 0, first.output[-3000:]
+    after_first = {p.read_bytes() for p in sorted(root.rglob("*.vrscene"))}
+    second = CliRunner().invoke(main, [*args, str(root)])
+    assert second.exit_code == 0, second.output[-3000:]
+    assert {p.read_bytes() for p in sorted(root.rglob("*.vrscene"))} == after_first, "a second --fix changed files"
+    verify = CliRunner().invoke(main, ["verify", *map(str, sorted(root.rglob("*.vrscene")))])
+    assert verify.exit_code == 0, verify.output[-3000:]
+    if not unsafe:
+        assert before - _params(root) == set(), "a safe fix deleted parameters V-Ray wrote"

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 from vrtools.lint import RULES, ConfigError, LintConfig, apply_fixes, lint_file, lint_text
 from vrtools.lint import config as lint_config
+from vrtools.lint.context import LintContext
+from vrtools.lint.engine import plan_fixes
 from vrtools.parse.scene import dumps
 
 from ..conftest import VALID
@@ -21,28 +24,34 @@ def codes(text: str, cfg: LintConfig) -> list[str]:
 
 
 def test_select_ignore_extend_select_by_code_prefix_and_name() -> None:
-    assert set(codes(BAD, LintConfig(select=["VR10"]))) == {"VR103", "VR102", "VR107"}
-    assert codes(BAD, LintConfig(select=["VR1"], ignore=["VR102", "legacy-parameter"])) == ["VR103"]
-    assert codes(BAD, LintConfig(select=["VR103"], extend_select=["VR107"])) == ["VR103", "VR107"]
+    assert set(codes(BAD, LintConfig(select=["VR10"]))) == {"VR103", "VR102", "VR108"}
+    assert codes(BAD, LintConfig(select=["VR1"], ignore=["VR102", "not-in-facts"])) == ["VR103"]
+    assert codes(BAD, LintConfig(select=["VR103"], extend_select=["VR108"])) == ["VR103", "VR108"]
+
+
+def test_a_retired_code_in_a_config_selects_nothing_and_is_no_error(tmp_path: Path) -> None:
+    (tmp_path / "vrtool.toml").write_text('[lint]\nselect = ["VR1"]\nignore = ["VR107", "VR102"]\n')
+    cfg = lint_config.discover(str(tmp_path))
+    assert codes(BAD, cfg) == ["VR103", "VR108"]
 
 
 def test_severity_override_and_options_from_toml(tmp_path: Path) -> None:
     (tmp_path / "vrtool.toml").write_text('[lint]\nselect = ["VR1"]\nignore = ["VR102"]\n'
-                                          '[lint.severity]\nVR107 = "error"\n')
+                                          '[lint.severity]\nVR108 = "error"\n')
     cfg = lint_config.discover(str(tmp_path))
     diags = lint_text(BAD, cfg, "t.vrscene").diagnostics
-    assert [(d.code, d.severity.value) for d in diags] == [("VR103", "error"), ("VR107", "error")]
+    assert [(d.code, d.severity.value) for d in diags] == [("VR103", "error"), ("VR108", "error")]
 
 
 def test_pyproject_table_and_per_file_ignores(tmp_path: Path) -> None:
     (tmp_path / "pyproject.toml").write_text(
-        '[tool.vrtool.lint]\nselect = ["VR1"]\n[tool.vrtool.lint.per-file-ignores]\n"legacy/*.vrscene" = ["VR107"]\n')
+        '[tool.vrtool.lint]\nselect = ["VR1"]\n[tool.vrtool.lint.per-file-ignores]\n"legacy/*.vrscene" = ["VR108"]\n')
     (tmp_path / "legacy").mkdir()
     for name in ("legacy/a.vrscene", "b.vrscene"):
         (tmp_path / name).write_text(BAD)
     cfg = lint_config.discover(str(tmp_path / "legacy"))
-    assert "VR107" not in [d.code for d in lint_file(str(tmp_path / "legacy/a.vrscene"), cfg).diagnostics]
-    assert "VR107" in [d.code for d in lint_file(str(tmp_path / "b.vrscene"), cfg).diagnostics]
+    assert "VR108" not in [d.code for d in lint_file(str(tmp_path / "legacy/a.vrscene"), cfg).diagnostics]
+    assert "VR108" in [d.code for d in lint_file(str(tmp_path / "b.vrscene"), cfg).diagnostics]
 
 
 @pytest.mark.parametrize("toml, message", [
@@ -77,10 +86,53 @@ def test_unused_suppressions_are_reported() -> None:
 
 
 def test_fix_changes_only_the_touched_parameter() -> None:
-    text = "// keep\nSettingsImageSampler s {\n\ttype=1;\n\tdmc_show_samples=0;\n\tdmc_minSubdivs=1;\n}\n"
-    result = lint_text(text, LintConfig(select=["VR107"]), "t.vrscene")
+    text = "// keep\nSettingsRaycaster s {\n\tmaxLevels=80;\n\tembreeUse=0;\n\tminLeafSize=0;\n}\n"
+    result = lint_text(text, LintConfig(select=["VR309"]), "t.vrscene")
     assert len(apply_fixes(result)) == 1
-    assert dumps(result.scene) == "// keep\nSettingsImageSampler s {\n\ttype=1;\n\tdmc_minSubdivs=1;\n}\n"
+    assert dumps(result.scene) == text.replace("embreeUse=0", "embreeUse=1")
+
+
+ORPHAN_WITH_FRESNEL_OFF = """BRDFVRayMtl unused {
+  fresnel=0;
+  reflect=Color(0.5, 0.5, 0.5);
+}
+GeomStaticMesh m {
+  vertices=ListVector(Vector(0, 0, 0), Vector(1, 0, 0), Vector(0, 1, 0));
+  faces=ListInt(0, 1, 2);
+}
+BRDFDiffuse d {
+  color=Color(0.5, 0.5, 0.5);
+}
+MtlSingleBRDF mtl {
+  brdf=d;
+}
+Node n {
+  geometry=m;
+  material=mtl;
+}
+"""
+
+
+def test_a_fix_on_a_plugin_another_fix_deletes_is_dropped() -> None:
+    result = lint_text(ORPHAN_WITH_FRESNEL_OFF, LintConfig(select=["VR204", "VR601"]), "t.vrscene")
+    assert {d.code for d in result.diagnostics} == {"VR204", "VR601"}
+    plan = plan_fixes(result, unsafe=True)
+    assert [f.deletes_plugin for f in plan.apply] == [True] and len(plan.dropped) == 1
+    apply_fixes(result, unsafe=True)                  # used to raise StopIteration
+    assert "unused" not in result.scene
+
+
+def test_two_fixes_setting_one_value_differently_are_a_conflict_and_neither_applies() -> None:
+    result = lint_text("SettingsRaycaster s {\n  embreeUse=0;\n}\n", LintConfig(select=["VR309"]), "t.vrscene")
+    (d,) = result.diagnostics
+    plugin = result.scene["s"]
+    rival = LintContext.set_fix(plugin, "embreeUse", 2, safe=True)
+    result.diagnostics.append(replace(d, fix=rival))
+    plan = plan_fixes(result)
+    assert plan.apply == [] and plan.conflicts == [(d.fix, rival)]
+    same = LintContext.set_fix(plugin, "embreeUse", 1, safe=True)
+    result.diagnostics[-1] = replace(d, fix=same)
+    assert plan_fixes(result).apply == [d.fix]         # the same edit twice is applied once
 
 
 def test_non_geometry_rules_decode_no_payload() -> None:

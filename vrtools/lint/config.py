@@ -34,8 +34,18 @@ def matches(selector: str, r: Rule) -> bool:
     return s == "ALL" or r.code.startswith(s.upper()) or s == r.name
 
 
+#: Codes that once were rules, with why they went. Selecting one is not an error (a config written for
+#: an older vrtools keeps working); it selects nothing. Codes are never reused.
+RETIRED = {
+    "VR107": "legacy-parameter: no fact says when V-Ray dropped a parameter, and V-Ray 5 still writes the "
+             "ones it named; those are VR108 not-in-facts now",
+}
+
+
 def check_selectors(selectors: list[str], where: str) -> None:
     for s in selectors:
+        if s.strip().upper() in RETIRED or s.strip() == "legacy-parameter":
+            continue
         if not any(matches(s, r) for r in RULES.values()):
             raise ConfigError(f"{where}: unknown rule selector '{s}': expected a code like VR301, a prefix "
                               "like VR3, a rule name or ALL (see vrtool lint --list-rules)")

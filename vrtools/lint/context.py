@@ -128,11 +128,12 @@ class LintContext:
             plugin[param] = value
         from ..parse.writer import format_value
         text = description or f"set {plugin.label}.{param}={format_value(value)}"
-        return Fix(text, apply, safe)
+        return Fix(text, apply, safe, plugin=plugin, param=param, value=format_value(value))
 
     @staticmethod
     def delete_fix(plugin: Plugin, param: str, *, safe: bool, description: str | None = None) -> Fix:
         def apply() -> None:
             if param in plugin:
                 del plugin[param]
-        return Fix(description or f"remove {plugin.label}.{param}", apply, safe)
+        return Fix(description or f"remove {plugin.label}.{param}", apply, safe, plugin=plugin, param=param,
+                   value="<deleted>")

@@ -76,18 +76,54 @@ def lint_text(text: str, config: LintConfig | None = None, path: str = "<string>
     return lint_scene(scene, config, path)
 
 
-def apply_fixes(result: LintResult, *, unsafe: bool = False) -> list[Fix]:
-    """Apply each fix once (safe ones, and unsafe ones when asked); returns those applied."""
-    applied: list[Fix] = []
+@dataclass
+class FixPlan:
+    """The fixes of one lint result, planned as a whole before any is applied: ``apply`` in order;
+    ``dropped`` edit a plugin another fix deletes; ``conflicts`` are fixes that set one value to
+    different things (none of them is applied: the user decides)."""
+
+    apply: list[Fix] = field(default_factory=list)
+    dropped: list[Fix] = field(default_factory=list)
+    conflicts: list[tuple[Fix, Fix]] = field(default_factory=list)
+
+
+def plan_fixes(result: LintResult, *, unsafe: bool = False) -> FixPlan:
+    """Choose the fixes to apply (safe ones, and unsafe ones when asked), each once."""
+    chosen: list[Fix] = []
     seen: set[int] = set()
     for d in result.diagnostics:
         fix = d.fix
-        if not isinstance(fix, Fix) or id(fix) in seen or (not fix.safe and not unsafe):
+        if isinstance(fix, Fix) and id(fix) not in seen and (fix.safe or unsafe):
+            seen.add(id(fix))
+            chosen.append(fix)
+    plan = FixPlan()
+    deleted = {id(f.plugin) for f in chosen if f.deletes_plugin and f.plugin is not None}
+    by_value: dict[tuple[int, str], Fix] = {}
+    conflicting: set[int] = set()
+    for fix in chosen:
+        if fix.plugin is not None and not fix.deletes_plugin and id(fix.plugin) in deleted:
+            plan.dropped.append(fix)
             continue
-        seen.add(id(fix))
+        if fix.plugin is not None and fix.param is not None:
+            key = (id(fix.plugin), fix.param)
+            other = by_value.get(key)
+            if other is not None:
+                if other.value != fix.value:
+                    plan.conflicts.append((other, fix))
+                    conflicting.update((id(other), id(fix)))
+                continue            # the same edit twice: once is enough
+            by_value[key] = fix
+        plan.apply.append(fix)
+    plan.apply = [f for f in plan.apply if id(f) not in conflicting]
+    return plan
+
+
+def apply_fixes(result: LintResult, *, unsafe: bool = False) -> list[Fix]:
+    """Apply the planned fixes (:func:`plan_fixes`); returns those applied."""
+    plan = plan_fixes(result, unsafe=unsafe)
+    for fix in plan.apply:
         fix.apply()
-        applied.append(fix)
-    return applied
+    return plan.apply
 
 
 def fixed_documents(scene: Scene) -> dict[str, tuple[str, str]]:

@@ -28,6 +28,10 @@ class Fix:
     description: str
     apply: Callable[[], None] = field(compare=False)
     safe: bool = True
+    plugin: Any = field(default=None, compare=False)   # the Plugin the fix edits (for planning)
+    param: str | None = None        # the parameter it sets or deletes; None: the whole plugin
+    deletes_plugin: bool = False    # it removes ``plugin``
+    value: Any = field(default=None, compare=False)    # the value it sets (two equal sets agree)
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,8 @@ def test_vr101_to_vr203_come_from_the_schema_checker() -> None:
     assert lint(text, "VR104") == lint(text, "VR106") == []
 
 
-def test_vr107_safe_fix_removes_the_legacy_parameter_only() -> None:
+def test_vr108_a_parameter_vray_writes_is_info_and_never_removed() -> None:
     text = "SettingsImageSampler s {\n  type=1;\n  dmc_show_samples=0;\n  dmc_minSubdivs=1;\n}\n"
-    assert where(lint(text, "VR107")) == [("VR107", 3, 3)]
-    assert fixed(text, "VR107") == "SettingsImageSampler s {\n  type=1;\n  dmc_minSubdivs=1;\n}\n"
+    (d,) = lint(text, "VR108")
+    assert (d.code, d.loc.line, d.severity.value, d.fix) == ("VR108", 3, "info", None)
+    assert fixed(text, "VR108") == text

@@ -62,7 +62,8 @@ def kind_of_type(type_name: str) -> str | None:
 
 
 def _remove(ctx: LintContext, plugin: Plugin) -> Fix:
-    return Fix(f"remove {plugin.type} {plugin.label}", lambda: ctx.scene.remove(plugin), safe=False)
+    return Fix(f"remove {plugin.type} {plugin.label}", lambda: ctx.scene.remove(plugin), safe=False,
+               plugin=plugin, deletes_plugin=True)
 
 
 @rule("VR204", "orphan-plugin", Severity.INFO,

@@ -8,7 +8,7 @@ read (the camera may be in it). Reported at the top of the root file.
 
 Why: The guide (2) says you "will always want to create and setup this plugin, exactly one, in
 your scenes" (``BakeView`` when baking textures): it is the camera, so without it the scene has
-no defined view to render.
+no defined view to render (V-Ray falls back to a default view at the origin, so it is a warning).
 
 Example: a scene with ``Node``, ``GeomStaticMesh`` and ``SettingsOutput`` blocks and no camera.
 Fix: add a ``RenderView`` with the camera's ``transform`` and ``fov``.
@@ -28,7 +28,7 @@ def _is_settings(ctx: LintContext, type_name: str) -> bool:
     return spec.category == "SETTINGS" if spec is not None else type_name.startswith("Settings")
 
 
-@rule("VR404", "no-render-view", Severity.ERROR, "a scene with objects and settings has no RenderView")
+@rule("VR404", "no-render-view", Severity.WARNING, "a scene with objects and settings has no RenderView")
 def check(ctx: LintContext) -> Iterator[Finding]:
     if ctx.plugins("RenderView", "BakeView") or not ctx.plugins("Node"):
         return

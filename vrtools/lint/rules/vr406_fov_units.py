@@ -6,7 +6,9 @@ or less (``SettingsCamera.fov=-1``, which V-Ray's exporters write to mean "take 
 RenderView", is fine); a fov more than 0.01 above 2*pi, which is degrees written where radians
 are expected (a value just above 2*pi is reported as too wide); and a fov above pi (180 degrees)
 on a perspective camera (``SettingsCamera`` type 0 or 8), which no pinhole camera can show.
-Panorama and the other wide camera types may go up to 2*pi.
+Panorama and the other wide camera types may go up to 2*pi. A perspective camera renders with
+``RenderView.fov``: a ``SettingsCamera.fov`` up to 2*pi beside a RenderView that sets its own fov
+(V-Ray for SketchUp writes 2*pi there) is not what renders, so it is information only.
 
 Why: The guide (2) says ``fov`` is "the horizontal field of view in radians" and (6.9) that a
 360 degree panorama needs "2*pi, because the ``fov`` parameter is in radians". A fov of 45 is
@@ -42,6 +44,11 @@ def _cameras(ctx: LintContext) -> Iterator[tuple[Plugin, int]]:
         yield p, flag(ctx, p, "type") if p.type == "SettingsCamera" else main_type
 
 
+def _view_sets_fov(ctx: LintContext) -> bool:
+    """A RenderView writes its own fov (the one a perspective camera renders with)."""
+    return any("fov" in p for p in ctx.plugins("RenderView"))
+
+
 #: Above 2*pi by more than this, a fov is taken for degrees (just above is a rounded 2*pi).
 DEGREES_FROM = 0.01
 
@@ -72,9 +79,14 @@ def check(ctx: LintContext) -> Iterator[Finding]:
                 yield ctx.finding(f"{name}: above 2*pi (360 degrees), the widest a camera can see; expected "
                                   "radians up to 6.283185", plugin, "fov")
             elif x > math.pi + ANGLE_TOL and kind in PERSPECTIVE_TYPES:
-                yield ctx.finding(f"{name}: above pi (180 degrees), more than a perspective camera "
-                                  f"('SettingsCamera' type {kind}) can show; expected radians below pi",
-                                  plugin, "fov")
+                if plugin.type == "SettingsCamera" and _view_sets_fov(ctx):
+                    yield ctx.finding(f"{name}: above pi (180 degrees), but a perspective camera "
+                                      f"('SettingsCamera' type {kind}) renders with 'RenderView.fov', "
+                                      "which this scene sets", plugin, "fov", severity=Severity.INFO)
+                else:
+                    yield ctx.finding(f"{name}: above pi (180 degrees), more than a perspective camera "
+                                      f"('SettingsCamera' type {kind}) can show; expected radians below pi",
+                                      plugin, "fov")
             else:
                 continue
             break   # one finding per plugin
