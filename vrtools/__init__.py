@@ -9,7 +9,7 @@ from .schema.spec import default_for as _schema_default
 
 _set_default_provider(_schema_default)  # plugin.get("fov") falls back to the schema default
 
-__version__ = "0.1.0"
+from .version import __version__
 
 __all__ = [
     "AColor", "Color", "Diagnostic", "Interpolated", "Matrix", "OutputRef", "Plugin", "PluginRef",

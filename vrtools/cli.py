@@ -12,7 +12,7 @@ from typing import Any, Callable
 
 import click
 
-from . import __version__
+from .version import __version__
 from .parse import VrsceneError, load
 from .parse.parser import parse_document
 from .parse.scene import read_text

@@ -39,7 +39,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .. import __version__
+from ..version import __version__
 from .._fsutil import atomic_file
 from .mesh import MapChannel, MeshError, TriMesh, read_input
 from .vrmesh_preview import PREVIEW_TYPES, preview_triangles

@@ -6,7 +6,7 @@ import json
 from collections import Counter
 from typing import Iterable
 
-from .. import __version__
+from ..version import __version__
 from ..diagnostics import Diagnostic, Severity
 from .rule import RULES, Fix
 
