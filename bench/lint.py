@@ -1,11 +1,15 @@
 """Lint speed against parse speed, measured in the same run.
 
-    .venv/bin/python bench/lint.py [--size-mb 200] [--repeat 3] [--markdown]
+    .venv/bin/python bench/lint.py [--size-mb 200] [--repeat 3] [--markdown] [--noise-only]
 
 For the corpus and the generated scene of bench/parse.py (created on first use in bench/_data/):
 lazy parse time (the anchor: ``load(recover=True)`` as the linter reads), lint time with only
 the rules that need no geometry (target: within 1.5x of the anchor), and lint time with every rule
 (which decodes all geometry; no target, shown against the parse+decode time).
+
+Noise is a watched number too: the findings of every rule over the whole corpus (each file linted
+alone, as a user would), per severity and code. V-Ray wrote every corpus file, so an error there is
+a false error; ``--noise-only`` prints just that table.
 """
 
 from __future__ import annotations
@@ -21,7 +25,9 @@ sys.path.insert(0, HERE)
 
 import parse as parse_bench  # noqa: E402  (bench/parse.py: the generator and corpus finder)
 
-from vrtools.lint import RULES, LintConfig, lint_scene  # noqa: E402
+from collections import Counter  # noqa: E402
+
+from vrtools.lint import RULES, LintConfig, lint_file, lint_scene  # noqa: E402
 from vrtools.parse import load  # noqa: E402
 
 TARGET = 1.5
@@ -71,20 +77,23 @@ def measure(name: str, paths: list[str], repeat: int) -> list[list[str]]:
     ]
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--size-mb", type=float, default=200.0)
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--markdown", action="store_true")
-    args = ap.parse_args(argv)
-    rows = []
-    corpus = parse_bench.corpus_files(parse_bench.DEFAULT_CORPUS)
-    if corpus:
-        rows += measure(f"corpus ({len(corpus)} files)", corpus, max(args.repeat, 5))
-    gen = parse_bench.ensure_synthetic(parse_bench.DEFAULT_DATA, args.size_mb, log=lambda m: print(m, file=sys.stderr))
-    rows += measure(f"generated {args.size_mb:g} MB", [gen], args.repeat)
-    head = ["data set", "measurement", "seconds", "MB/s", "vs anchor", "target", "result"]
-    if args.markdown:
+def noise(paths: list[str]) -> tuple[list[list[str]], int]:
+    """Rows (severity, code, name, findings, files) over ``paths`` with every rule, and the errors."""
+    counts: Counter[tuple[str, str, str]] = Counter()
+    files: dict[tuple[str, str, str], set[str]] = {}
+    for path in paths:
+        for d in lint_file(path, LintConfig(select=["ALL"])).diagnostics:
+            key = (d.severity.value, d.code, d.name)
+            counts[key] += 1
+            files.setdefault(key, set()).add(path)
+    order = {"error": 0, "warning": 1, "info": 2}
+    rows = [[sev, code, name, str(n), str(len(files[(sev, code, name)]))]
+            for (sev, code, name), n in sorted(counts.items(), key=lambda kv: (order[kv[0][0]], kv[0][1]))]
+    return rows, sum(n for (sev, _, _), n in counts.items() if sev == "error")
+
+
+def table(head: list[str], rows: list[list[str]], markdown: bool) -> None:
+    if markdown:
         print("| " + " | ".join(head) + " |")
         print("|" + "---|" * len(head))
         for r in rows:
@@ -93,6 +102,29 @@ def main(argv: list[str] | None = None) -> int:
         widths = [max(len(x) for x in col) for col in zip(head, *rows)]
         for r in [head, *rows]:
             print("  ".join(x.ljust(w) for x, w in zip(r, widths)).rstrip())
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size-mb", type=float, default=200.0)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--noise-only", action="store_true", help="only the findings per severity and code")
+    args = ap.parse_args(argv)
+    rows = []
+    corpus = parse_bench.corpus_files(parse_bench.DEFAULT_CORPUS)
+    if corpus:
+        noise_rows, errors = noise(corpus)
+        print(f"findings over the corpus ({len(corpus)} files, every rule, each file alone; errors: {errors}):")
+        table(["severity", "code", "rule", "findings", "files"], noise_rows, args.markdown)
+        print()
+        if args.noise_only:
+            return 0 if errors == 0 else 1
+    if corpus:
+        rows += measure(f"corpus ({len(corpus)} files)", corpus, max(args.repeat, 5))
+    gen = parse_bench.ensure_synthetic(parse_bench.DEFAULT_DATA, args.size_mb, log=lambda m: print(m, file=sys.stderr))
+    rows += measure(f"generated {args.size_mb:g} MB", [gen], args.repeat)
+    table(["data set", "measurement", "seconds", "MB/s", "vs anchor", "target", "result"], rows, args.markdown)
     return 0 if all(r[6] != "FAIL" for r in rows) else 1
 
 
