@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench bench-deps clean
+.PHONY: demo test fuzz bench bench-deps clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,12 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# the long fuzzing run (the suite runs a short one): every fuzzer with FUZZ_EXAMPLES examples each,
+# random (not derandomized), under a 4 GB address-space cap so that a memory bomb fails its example
+FUZZ_EXAMPLES ?= 5000
+fuzz: $(STAMP)
+	ulimit -v 4194304; VRTOOL_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(BIN)/python -m pytest tests/fuzz -x
 
 bench: $(STAMP)
 	$(BIN)/python bench/parse.py
