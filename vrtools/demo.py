@@ -67,9 +67,9 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = np.array([0.0,
 
 def build_scene(proxy: str, *, width: int, height: int):
     """Camera, rectangle light, dome, BRDFVRayMtl materials and the proxy, through scene.add."""
-    from .parse import AColor, Color, Transform, TypedList, Vector, loads
+    from .parse import AColor, Color, String, Transform, TypedList, Vector, loads
     s = loads("// vrtool demo scene: written by vrtools' own writer\n")
-    s.add("SettingsOutput", "output", {"img_width": width, "img_height": height})
+    s.add("SettingsOutput", "output", {"img_width": width, "img_height": height, "img_file": String("demo.png")})
     s.add("SettingsUnitsInfo", "units", {"meters_scale": 1.0, "scene_upDir": Vector(0, 0, 1)})
     s.add("SettingsColorMapping", "colorMapping", {"type": 6, "gamma": 2.2, "adaptation_only": 2,
                                                    "linearWorkflow": 0, "dark_mult": 1, "bright_mult": 1,

@@ -1,9 +1,9 @@
 """VR315 animation-output: an animation range that renders nothing, or frames that overwrite each other.
 
 Checks ``SettingsOutput``: ``anim_start`` after ``anim_end`` (an empty range); and an animation
-(``anim_end`` after ``anim_start``, or a ``frames`` list naming more than one frame) saved to an
-``img_file`` without a frame number: no ``#`` in the name and ``img_file_needFrameNumber=0``, so
-every frame is written to the same file and only the last one survives.
+(``anim_end`` after ``anim_start``) saved to an ``img_file`` without a frame number: no ``#`` in the
+name and ``img_file_needFrameNumber=0``, so every frame is written to the same file and only the
+last one survives. (A ``frames`` list is not read: it may be a payload, and this rule decodes none.)
 
 Why: Farm practice: a sequence must produce one file per frame. V-Ray adds the frame number to
 the name when ``img_file_needFrameNumber`` is 1; with 0 it writes the name as given.
@@ -15,35 +15,12 @@ the name.
 
 from __future__ import annotations
 
-from typing import Any, Iterator
+from typing import Iterator
 
 from ...diagnostics import Severity
-from ...parse.values import Interpolated
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._plain import number, plain, text
-
-
-def _frame_count(value: Any) -> int:
-    """How many frames a ``frames`` value names (a number, a list of numbers or of (start, end))."""
-    v = plain(value)
-    if v is None or isinstance(v, Interpolated):
-        return 0
-    if isinstance(v, (int, float)):
-        return 1
-    try:
-        items = list(v)
-    except TypeError:
-        return 0
-    count = 0
-    for item in items:
-        try:
-            pair = [float(x) for x in item]
-        except TypeError:
-            count += 1
-            continue
-        count += int(abs(pair[-1] - pair[0])) + 1 if pair else 0
-    return count
+from ._plain import number, text
 
 
 @rule("VR315", "animation-output", Severity.WARNING, "an empty animation range, or frames overwriting one file",
@@ -55,7 +32,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
             yield ctx.finding(f"'SettingsOutput.anim_start' ({start:g}) is after 'anim_end' ({end:g}): the "
                               "animation range is empty; expected start <= end", p, "anim_start")
             continue
-        animated = (start is not None and end is not None and end > start) or _frame_count(ctx.stored(p, "frames")) > 1
+        animated = start is not None and end is not None and end > start
         name = text(ctx.stored(p, "img_file")) or ""
         if animated and name.strip() and "#" not in name and number(ctx.value(p, "img_file_needFrameNumber")) == 0:
             yield ctx.finding(f"the animation is saved to '{name}' without a frame number "
