@@ -48,3 +48,16 @@ def test_vr108_a_parameter_vray_writes_is_info_and_never_removed() -> None:
     (d,) = lint(text, "VR108")
     assert (d.code, d.loc.line, d.severity.value, d.fix) == ("VR108", 3, "info", None)
     assert fixed(text, "VR108") == text
+
+
+def test_vr002_an_include_outside_the_root_is_a_warning_in_a_scene_and_info_in_a_fragment(tmp_path) -> None:
+    from vrtools.lint import LintConfig, lint_file
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "x.vrscene").write_text("BRDFDiffuse d {\n}\n")
+    frag = tmp_path / "sub" / "frag.vrscene"
+    frag.write_text('#include "../x.vrscene"\nMtlSingleBRDF m {\n  brdf=d;\n}\n')
+    (d,) = lint_file(str(frag), LintConfig(select=["VR002"])).diagnostics
+    assert d.severity.value == "info" and "V-Ray follows it" in d.message
+    frag.write_text('#include "../x.vrscene"\nSettingsOutput o {\n}\n')
+    (d,) = lint_file(str(frag), LintConfig(select=["VR002"])).diagnostics
+    assert d.severity.value == "warning"
