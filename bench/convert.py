@@ -91,8 +91,8 @@ def child_peak(code: str) -> float:
                   "print(int(hwm) / 1024)\n")
         out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
         return float(out.stdout.strip().splitlines()[-1])
-    base = run("import numpy, vrtools.convert.pipeline, vrtools.convert.readers.obj, vrtools.convert.vrmesh")
-    return run("import numpy, vrtools.convert.pipeline, vrtools.convert.readers.obj, vrtools.convert.vrmesh\n"
+    base = run("import numpy, vrtools.convert.pipeline, vrtools.convert.readers.obj, vrtools.vray.vrmesh")
+    return run("import numpy, vrtools.convert.pipeline, vrtools.convert.readers.obj, vrtools.vray.vrmesh\n"
                + code) - base
 
 

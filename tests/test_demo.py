@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 import vrtools
 from vrtools.cli import main
-from vrtools.convert.vrmesh import read_vrmesh
+from vrtools.vray.vrmesh import read_vrmesh
 
 
 def test_demo_end_to_end(tmp_path: Path) -> None:

@@ -9,7 +9,7 @@ import struct
 import numpy as np
 import pytest
 
-from vrtools.convert.mesh import MeshError
+from vrtools.vray.mesh import MeshError
 from vrtools.convert.merge import newell_normals
 from vrtools.convert.readers.abc import ops_matrix, read_abc, read_abc_frames
 from vrtools.convert.readers.abc_archive import (DATA_BIT, Archive, _Ogawa, parse_metadata,
@@ -190,7 +190,7 @@ def test_cube_with_uvs_and_normals(tmp_path):
 
 def test_cube_converts_to_vrmesh(tmp_path):
     from vrtools.convert.pipeline import convert
-    from vrtools.convert.vrmesh import read_vrmesh
+    from vrtools.vray.vrmesh import read_vrmesh
     path = W.write_archive(tmp_path / "cube.abc", [cube()])
     result = convert([str(path)], str(tmp_path / "cube.vrmesh"))
     assert (result.triangles, result.vertices, result.map_channels) == (12, 8, 1)
@@ -465,7 +465,7 @@ def test_fps_option_converts_velocities_without_a_frame_time(tmp_path):
     from click.testing import CliRunner
     from vrtools.cli import main
     from vrtools.convert.pipeline import ConvertOptions, read_meshes
-    from vrtools.convert.vrmesh import read_vrmesh
+    from vrtools.vray.vrmesh import read_vrmesh
     path = W.write_archive(tmp_path / "v.abc", [
         W.polymesh("m", CUBE_P, CUBE_IDX, CUBE_COUNTS, velocities=np.tile([[48.0, 0, 0]], (8, 1)))])
     notes: list[str] = []

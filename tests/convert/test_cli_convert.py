@@ -11,7 +11,7 @@ from click.testing import CliRunner
 
 import vrtools
 from vrtools.cli import main
-from vrtools.convert.vrmesh import read_vrmesh
+from vrtools.vray.vrmesh import read_vrmesh
 from vrtools.lint import LintConfig, lint_file
 
 from ..conftest import CORPUS

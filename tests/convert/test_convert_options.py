@@ -1,5 +1,5 @@
 """ply2vrmesh's output options through ``vrtool convert`` (click's CliRunner) and read back with
-:func:`vrtools.convert.vrmesh.read_vrmesh`: -mapChannel, -mergeFiles, -oneFramePerFile with
+:func:`vrtools.vray.vrmesh.read_vrmesh`: -mapChannel, -mergeFiles, -oneFramePerFile with
 -padding and -frame, -flipVertexNormals / -flipFaceNormals, -vrsceneFrames and
 -vrsceneWholeScene."""
 
@@ -13,9 +13,9 @@ from click.testing import CliRunner
 
 import vrtools
 from vrtools.cli import main
-from vrtools.convert.mesh import MapChannel, TriMesh
+from vrtools.vray.mesh import MapChannel, TriMesh
 from vrtools.convert.pipeline import frame_file_name
-from vrtools.convert.vrmesh import read_vrmesh, write_vrmesh
+from vrtools.vray.vrmesh import read_vrmesh, write_vrmesh
 
 
 def run(*args: str) -> tuple[int, str, str]:

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vrtools.convert.mesh import MeshError
+from vrtools.vray.mesh import MeshError
 from vrtools.convert.readers.gltf import read_gltf, read_gltf_image, read_gltf_materials
 
 trimesh = pytest.importorskip("trimesh")

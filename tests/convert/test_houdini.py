@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from vrtools.convert.mesh import MeshError
+from vrtools.vray.mesh import MeshError
 from vrtools.convert.readers import houdini_json as HJ
 from vrtools.convert.readers.houdini import decode_binary_json, is_houdini_path, load_houdini, read_houdini
 

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from vrtools.convert.merge import bake_transform, flat_normals, merge_meshes, reverse_winding
-from vrtools.convert.mesh import MapChannel, MeshData, MeshError
+from vrtools.convert.mesh import MeshData
+from vrtools.vray.mesh import MapChannel, MeshError
 
 F32 = np.float32
 QUAD = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], F32)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vrtools.convert.mesh import MeshError
+from vrtools.vray.mesh import MeshError
 from vrtools.convert.readers.obj import MaterialInfo, load_obj, read_mtl, read_obj, read_obj_materials
 
 from ..conftest import CORPUS

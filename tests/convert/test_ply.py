@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vrtools.convert.mesh import MeshError
+from vrtools.vray.mesh import MeshError
 from vrtools.convert.readers.ply import load_ply, read_ply, read_ply_header
 
 from ..conftest import CORPUS

@@ -9,11 +9,11 @@ import pytest
 
 import vrtools
 from vrtools.convert import process as P
-from vrtools.convert.mesh import MapChannel, MeshData, MeshError
+from vrtools.convert.mesh import MeshData
 from vrtools.convert.triangulate import triangulate
-from vrtools.convert.vrscene_io import (MaterialInfo, pack_edge_visibility, read_vrscene,
-                                        unpack_edge_visibility, write_vrscene)
+from vrtools.convert.vrscene_io import MaterialInfo, read_vrscene, write_vrscene
 from vrtools.lint import LintConfig, lint_file
+from vrtools.vray.mesh import MapChannel, MeshError, pack_edge_visibility, unpack_edge_visibility
 
 from ..conftest import CORPUS
 

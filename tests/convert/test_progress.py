@@ -15,7 +15,7 @@ from vrtools import cli
 from vrtools.convert import progress as P
 from vrtools.convert.pipeline import ConvertOptions, convert
 from vrtools.convert.readers import obj
-from vrtools.convert.vrmesh import read_vrmesh
+from vrtools.vray.vrmesh import read_vrmesh
 
 
 def grid_obj(path: Path, side: int = 30) -> Path:

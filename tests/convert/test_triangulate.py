@@ -7,8 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vrtools.convert.mesh import MapChannel, MeshData, MeshError
+from vrtools.convert.mesh import MeshData
 from vrtools.convert.triangulate import triangulate, triangulate_polygon
+from vrtools.vray.mesh import MapChannel, MeshError
 
 from ..conftest import CORPUS
 

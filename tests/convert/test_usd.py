@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from vrtools.convert.mesh import MeshError
+from vrtools.vray.mesh import MeshError
 from vrtools.convert.readers.usd import read_usd, read_usd_frames
 
 pxr = pytest.importorskip("pxr")

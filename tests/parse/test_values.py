@@ -107,3 +107,19 @@ def test_plugin_knows_its_position(scene: vrtools.Scene) -> None:
     assert (loc.line, loc.col) == (83, 1)
     assert scene["light@rect"].param_loc("v_size").col == 13
     assert [p.label for p in scene.plugins][:2] == ["SettingsOutput", "vraySettingsUnitsInfo"]
+
+
+def test_animated_or_plain_values_read_one_way() -> None:
+    """first_key / key_at / keyframes / key_values / key_times: the same call whether a value is an
+    ``interpolate`` or not; key_at is stepped (the last key at or before the time)."""
+    from vrtools.parse.values import first_key, key_at, key_times, key_values, keyframes
+    anim = Interpolated(((2, "b"), (1, "a"), (5, "c")))    # file order is not time order
+    assert anim.values == ["b", "a", "c"]
+    assert first_key(anim) == "b" and first_key(7) == 7
+    assert [key_at(anim, t) for t in (None, 0, 1, 1.5, 2, 4.9, 5, 9)] == ["b", "b", "a", "a", "b", "b", "c", "c"]
+    assert key_at(7, 3.0) == 7
+    assert keyframes(anim) == [(2.0, "b"), (1.0, "a"), (5.0, "c")] and keyframes(7) == [(None, 7)]
+    assert all(isinstance(t, float) for t, _ in keyframes(anim))
+    assert key_values(anim) == ["b", "a", "c"] and key_values(7) == [7]
+    assert key_times([anim, 7, Interpolated(((3, 0), (5, 1)))]) == [1.0, 2.0, 3.0, 5.0]
+    assert key_times([7, None]) == []

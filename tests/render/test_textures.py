@@ -91,7 +91,8 @@ def test_exr_has_albedo_normal_depth_and_variance_layers(tmp_path) -> None:
 
 from vrtools import Color, PluginRef, Transform, TypedList  # noqa: E402
 from vrtools.render import render_scene  # noqa: E402
-from vrtools.render.textures import Hits, sample_image, srgb_to_linear  # noqa: E402
+from vrtools.render.textures import Hits, sample_image  # noqa: E402
+from vrtools.vray.bitmap import srgb_to_linear  # noqa: E402
 
 from .scenes import base  # noqa: E402
 
@@ -165,6 +166,29 @@ def test_bitmap_srgb_decoding_and_color_mult(tmp_path) -> None:
         assert any("BitmapBuffer buf: filter_type 1" in m for m in warns)
 
 
+def test_bitmap_with_both_color_parameters_decodes_alike_on_a_surface_and_a_dome(tmp_path) -> None:
+    """One BitmapBuffer writing both ``color_space`` (0, linear) and ``transfer_function`` (2, sRGB)
+    decodes the same wherever it is used: ``transfer_function`` decides (V-Ray's precedence, VR310),
+    so a surface texture's albedo and the dome the camera sees are both sRGB^-1(128/255)."""
+    _write(tmp_path / "grey.png", np.full((2, 4, 3), 128), fmt="uint8")
+    expect = float(srgb_to_linear(np.array(128 / 255)))
+    both = {"file": "grey.png", "color_space": 0, "transfer_function": 2}
+    surface = base(N, N, ortho_width=2.0)
+    surface.add("BitmapBuffer", "buf", dict(both))
+    surface.add("TexBitmap", "bmp", {"bitmap": PluginRef("buf")})
+    _uv_plane(surface, {"diffuse": PluginRef("bmp")})
+    alb, _ = _albedo(surface, tmp_path)
+    dome = base(4, 4, gi=False)                  # no geometry: every camera ray sees the dome
+    dome.add("BitmapBuffer", "buf", dict(both))
+    dome.add("UVWGenEnvironment", "uvw", {"mapping_type": "spherical"})
+    dome.add("TexBitmap", "bmp", {"bitmap": PluginRef("buf"), "uvwgen": PluginRef("uvw")})
+    dome.add("LightDome", "dome", {"use_dome_tex": 1, "dome_tex": PluginRef("bmp"), "dome_spherical": 1})
+    sky = render_scene(dome, spp=2, seed=0, base_dir=str(tmp_path)).image
+    np.testing.assert_allclose(alb, expect, atol=1e-6)
+    np.testing.assert_allclose(sky, expect, atol=1e-6)
+    np.testing.assert_allclose(alb.mean(axis=(0, 1)), sky.mean(axis=(0, 1)), atol=1e-6)
+
+
 def test_checker_over_uv_with_uvw_transform() -> None:
     """uvw_transform scales UV by 2: 4 x 4 checker cells of 2 x 2 pixels, white where
     floor(2u') + floor(2v') is even."""
@@ -197,8 +221,8 @@ def test_missing_channel_shows_nouvw_color_and_untextured_scenes_pay_nothing() -
 
 def test_vrmesh_map_channel(tmp_path) -> None:
     """GeomMeshFile: the .vrmesh UV channel reaches the texture (a checker, as above)."""
-    from vrtools.convert.mesh import MapChannel, TriMesh
-    from vrtools.convert.vrmesh import read_vrmesh, write_vrmesh
+    from vrtools.vray.mesh import MapChannel, TriMesh
+    from vrtools.vray.vrmesh import read_vrmesh, write_vrmesh
     v = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
     f = np.array([[0, 1, 2], [0, 2, 3]], np.int32)
     uv = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)

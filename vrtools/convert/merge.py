@@ -18,7 +18,8 @@ from typing import Sequence
 
 import numpy as np
 
-from .mesh import MapChannel, MeshData, MeshError
+from ..vray.mesh import MapChannel, MeshError
+from .mesh import MeshData
 
 _EYE = np.eye(4)
 

@@ -3,8 +3,10 @@
 ``MeshData`` keeps polygons before triangulation (face sizes + corner indices), per-corner
 topologies for normals and for each map channel (as .vrmesh and OBJ do: nothing is welded at
 seams), material ids with their names, smoothing groups, velocities, the object's transform,
-units and up axis. ``TriMesh`` is the same after triangulation, which is what .vrmesh and
-GeomStaticMesh store. A ``MeshAsset`` is the frames of one object (one frame unless animated).
+units and up axis. The same after triangulation is :class:`vrtools.vray.mesh.TriMesh`, which is
+what .vrmesh and GeomStaticMesh store (with ``MapChannel`` and ``MeshError``, it lives in the
+semantics layer, which render shares). A ``MeshAsset`` is the frames of one object (one frame
+unless animated).
 """
 
 from __future__ import annotations
@@ -15,28 +17,7 @@ from typing import Any, Callable, TypeVar
 
 import numpy as np
 
-
-class MeshError(ValueError):
-    """Bad mesh input: ``path:line: message`` when a line is known, else ``path: message``."""
-
-    def __init__(self, message: str, path: str | None = None, line: int | None = None) -> None:
-        super().__init__(message)
-        self.message, self.path, self.line = message, path, line
-
-    def __str__(self) -> str:
-        where = self.path or "<mesh>"
-        if self.line is not None:
-            where += f":{self.line}"
-        return f"{where}: {self.message}"
-
-
-def read_input(path: Any) -> bytes:
-    """The whole input file, or ``MeshError`` "cannot read the file: <reason>" naming it."""
-    try:
-        with open(path, "rb") as fh:
-            return fh.read()
-    except OSError as exc:
-        raise MeshError(f"cannot read the file: {exc.strerror or exc}", str(path)) from None
+from ..vray.mesh import MapChannel, MeshError, TriMesh
 
 
 _F = TypeVar("_F", bound=Callable[..., Any])
@@ -57,17 +38,6 @@ def malformed_as_mesh_error(what: str, exceptions: tuple[type[Exception], ...]) 
                 raise MeshError(f"{what} ({type(exc).__name__}: {exc})", str(path)) from None
         return wrapper  # type: ignore[return-value]
     return decorate
-
-
-@dataclass
-class MapChannel:
-    """A UV set or a vertex-colour set: its own vertices and a per-corner (or per-triangle-corner)
-    index list into them, parallel to the mesh's corner list."""
-
-    name: str
-    values: np.ndarray            # (m, 3) float32: u, v, w (w = 0 for UVs) or r, g, b
-    corners: np.ndarray           # int32, one index per corner of the owning mesh
-    kind: str = "uv"              # "uv" or "color"
 
 
 @dataclass
@@ -146,32 +116,6 @@ def _check_index(idx: np.ndarray, count: int, what: str, where: str | None) -> N
     if idx.size and (int(idx.min()) < 0 or int(idx.max()) >= count):
         bad = int(np.argmax((idx < 0) | (idx >= count)))
         raise MeshError(f"corner {bad} refers to {what} {int(idx[bad])}, but there are {count}", where)
-
-
-@dataclass
-class TriMesh:
-    """A triangulated mesh as .vrmesh and GeomStaticMesh store it. Per-triangle-corner arrays are
-    (T, 3); per-triangle arrays are (T,)."""
-
-    positions: np.ndarray                      # (n, 3) float32
-    faces: np.ndarray                          # (T, 3) int32, counter-clockwise seen from the front
-    normals: np.ndarray | None = None          # (k, 3) float32
-    normal_faces: np.ndarray | None = None     # (T, 3) int32
-    channels: list[MapChannel] = field(default_factory=list)   # corners as (T, 3) int32
-    material_ids: np.ndarray | None = None     # (T,) int32
-    material_names: list[str] = field(default_factory=list)
-    smoothing_groups: np.ndarray | None = None # (T,) int32
-    edge_visibility: np.ndarray | None = None  # (T,) int32: bit 0 edge v0-v1, bit 1 v1-v2, bit 2 v2-v0
-    velocities: np.ndarray | None = None       # (n, 3) float32
-    source_faces: np.ndarray | None = None     # (T,) int32: polygon each triangle came from
-    name: str = "mesh"
-
-    @property
-    def triangle_count(self) -> int:
-        return int(self.faces.shape[0])
-
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.positions.min(axis=0), self.positions.max(axis=0)
 
 
 @dataclass

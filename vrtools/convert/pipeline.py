@@ -11,7 +11,8 @@ from typing import Callable, Iterator
 
 import numpy as np
 
-from .mesh import MeshData, MeshError, TriMesh
+from ..vray.mesh import MeshError, TriMesh
+from .mesh import MeshData
 from .progress import ProgressCallback, StageProgress
 from .triangulate import TriangulationReport, triangulate
 
@@ -128,7 +129,7 @@ def read_meshes(path: str, options: ConvertOptions | None = None,
         return [read_vrscene(path, node=o.node, apply_transform=o.apply_transform, whole_scene=o.whole_scene,
                              notes=notes)]
     if ext == ".vrmesh":
-        from .vrmesh import read_vrmesh
+        from ..vray.vrmesh import read_vrmesh
         vf = read_vrmesh(path)
         return [[_tri_to_mesh(vf.mesh(i), path)] for i in range(vf.frame_count)]
     raise MeshError(f"unknown input format '{ext}': expected one of {', '.join(READ_EXTENSIONS)}", path)
@@ -157,7 +158,7 @@ def source_materials(path: str) -> list:
 
 def _tri_to_mesh(tri: TriMesh, path: str) -> MeshData:
     """A triangle mesh (from a .vrmesh) as MeshData, so it runs through the same pipeline."""
-    from .mesh import MapChannel
+    from ..vray.mesh import MapChannel
     t = tri.triangle_count
     return MeshData(tri.positions, np.full(t, 3, np.int32), tri.faces.reshape(-1).astype(np.int32),
                     normals=tri.normals,
@@ -324,7 +325,7 @@ def write_frames(frames: list[TriMesh], output: str, o: ConvertOptions, inputs: 
     first = frames[0]
     voxels = None
     if ext == ".vrmesh":
-        from .vrmesh import read_vrmesh, write_vrmesh
+        from ..vray.vrmesh import read_vrmesh, write_vrmesh
         if o.append and os.path.isfile(output):
             old = read_vrmesh(output)
             frames = [old.mesh(i) for i in range(old.frame_count)] + frames

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mesh import MapChannel, MeshData, MeshError, TriMesh
+from ..vray.mesh import MapChannel, MeshError, TriMesh
+from .mesh import MeshData
 
 #: ply2vrmesh's axis flips: name -> 3x3 matrix applied to column vectors.
 AXIS_FLIPS: dict[str, np.ndarray] = {

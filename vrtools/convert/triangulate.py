@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mesh import MapChannel, MeshData, MeshError, TriMesh
+from ..vray.mesh import MapChannel, MeshError, TriMesh
+from .mesh import MeshData
 
 
 _CHUNK = 1 << 16  # triangles per block when checking areas (its float64 temporaries stay ~5 MB)

@@ -1,8 +1,9 @@
 """GeomStaticMesh in .vrscene files: read meshes out (what ``ply2vrmesh -vrsceneNodeName`` does) and
 write them, with a Node and materials, through vrtools' lossless writer (never string formatting).
 
-Edge visibility in a GeomStaticMesh packs 3 bits per triangle, 10 triangles per int (bits
-3*(i%10) .. 3*(i%10)+2 of int i//10); V-Ray's Maya exporter rounds the int count up.
+The GeomStaticMesh parameters themselves (their layout, edge-visibility packing, map channel
+names) are decoded and encoded by :mod:`vrtools.vray.mesh`; this module picks the meshes, turns
+them into MeshData (refusing what cannot make a mesh) and builds scenes around written meshes.
 
 Animated meshes (``-vrsceneFrames a-b``): a parameter written as ``interpolate((t, value), ...)``
 is read at a time ``t`` as the key in force then (stepped, :meth:`Interpolated.at`), not blended
@@ -24,54 +25,26 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from ..parse import Interpolated, PluginRef, Scene, Transform, TypedList, VrsceneError, dump, load, loads
+from ..parse import PluginRef, Scene, Transform, TypedList, VrsceneError, dump, load, loads
+from ..parse.values import first_key, key_at
+from ..parse.values import key_times as animated_key_times
+from ..vray.bitmap import COLOR_SPACE, SRGB
+from ..vray.mesh import (MESH_PARAMS, MapChannel, MeshError, TriMesh, mesh_sample, static_mesh_params,
+                         unpack_edge_visibility)
 from .merge import bake_transform
-from .mesh import MapChannel, MeshData, MeshError, TriMesh
-
-
-def pack_edge_visibility(bits: np.ndarray) -> np.ndarray:
-    """Per-triangle 3-bit edge flags -> V-Ray's packed ints (10 triangles per int)."""
-    bits = np.asarray(bits, dtype=np.int64) & 7
-    n = bits.shape[0]
-    padded = np.zeros(((n + 9) // 10) * 10, dtype=np.int64)
-    padded[:n] = bits
-    shifts = (np.arange(10, dtype=np.int64) * 3)[None, :]
-    return (padded.reshape(-1, 10) << shifts).sum(axis=1).astype(np.int32)
-
-
-def unpack_edge_visibility(packed: np.ndarray, triangles: int) -> np.ndarray:
-    """The inverse of :func:`pack_edge_visibility`; missing ints count as all edges visible."""
-    packed = np.asarray(packed, dtype=np.int64)
-    full = np.full(((triangles + 9) // 10), 0x3FFFFFFF, dtype=np.int64)
-    full[:min(len(packed), len(full))] = packed[:len(full)]
-    shifts = (np.arange(10, dtype=np.int64) * 3)[None, :]
-    return ((full[:, None] >> shifts) & 7).reshape(-1)[:triangles].astype(np.int32)
-
-
-def _first(value: Any) -> Any:
-    return value.first() if isinstance(value, Interpolated) else value
-
-
-def _at(value: Any, time: float | None) -> Any:
-    """An ``interpolate`` value's key in force at ``time`` (the first key without a time)."""
-    if not isinstance(value, Interpolated):
-        return value
-    return value.first() if time is None else value.at(time)
-
-
-MESH_PARAMS = ("vertices", "faces", "normals", "faceNormals", "map_channels", "face_mtlIDs",
-               "edge_visibility", "velocities")
+from .mesh import MeshData
 
 
 def _mesh_from_plugin(scene: Scene, plugin: Any, path: str, time: float | None = None) -> MeshData:
+    """A GeomStaticMesh (every parameter read at ``time``, :func:`vrtools.vray.mesh.mesh_sample`)
+    as MeshData; anything that cannot make a mesh is a MeshError naming the plugin."""
     where = f"{path}: {plugin.type} '{plugin.label}'"
-
-    def at(value: Any) -> Any:          # every parameter is read at ``time``
-        return _at(value, time)
-
     try:
-        vertices = at(plugin.get("vertices", None))
-        faces = at(plugin.get("faces", None))
+        sample = mesh_sample(plugin, time)
+        wrong = sample.unreadable()               # never a silent drop of what the file holds
+        if wrong:
+            raise MeshError(f"'{wrong[0][0]}' is not {wrong[0][1]}", where)
+        vertices, faces = sample.vectors("vertices"), sample.ints("faces")
         if vertices is None or faces is None:
             raise MeshError("has no vertices or faces", where)
         faces = np.asarray(faces, dtype=np.int32)
@@ -80,26 +53,22 @@ def _mesh_from_plugin(scene: Scene, plugin: Any, path: str, time: float | None =
         tris = faces.size // 3
         mesh = MeshData(np.asarray(vertices, np.float32), np.full(tris, 3, np.int32), faces.copy(),
                         name=plugin.label, source=where)
-        normals = at(plugin.get("normals", None))
-        face_normals = at(plugin.get("faceNormals", None))
+        normals, face_normals = sample.vectors("normals"), sample.ints("faceNormals")
         if normals is not None and face_normals is not None and len(normals) and len(face_normals):
             mesh.normals = np.asarray(normals, np.float32)
             mesh.normal_corners = np.asarray(face_normals, np.int32)
-        names = [str(n) for n in (at(plugin.get("map_channels_names", None)) or [])]
-        for i, channel in enumerate(at(plugin.get("map_channels", None)) or []):
-            if not (isinstance(channel, list) and len(channel) == 3):
+        for i, channel in enumerate(sample.map_channels()):
+            if channel is None:
                 raise MeshError(f"map channel {i} is not List(index, vertices, faces)", where)
-            index, uvw, uv_faces = channel
-            label = names[i] if i < len(names) else f"map{int(index)}"
-            mesh.channels.append(MapChannel(label, np.asarray(at(uvw), np.float32).reshape(-1, 3),
-                                            np.asarray(at(uv_faces), np.int32)))
-        ids = at(plugin.get("face_mtlIDs", None))
+            mesh.channels.append(MapChannel(channel.name, np.asarray(channel.values, np.float32),
+                                            np.asarray(channel.corners, np.int32), channel.kind, channel.index))
+        ids = sample.ints("face_mtlIDs")
         if ids is not None and len(ids):
             mesh.material_ids = np.asarray(ids, np.int32)
-        vis = at(plugin.get("edge_visibility", None))
+        vis = sample.ints("edge_visibility")
         if vis is not None and len(vis):
-            mesh.edge_visibility = unpack_edge_visibility(np.asarray(vis), tris)
-        vel = at(plugin.get("velocities", None))
+            mesh.edge_visibility = unpack_edge_visibility(vis, tris)
+        vel = sample.vectors("velocities")
         if vel is not None and len(vel):
             mesh.velocities = np.asarray(vel, np.float32)
     except VrsceneError as err:
@@ -161,7 +130,7 @@ def _scene_nodes(scene: Scene, path: str, notes: list[str] | None) -> list[tuple
         if target is None or target.type != "GeomStaticMesh":
             skipped.append(f"{n.label} ({target.type if target is not None else 'no geometry'})")
             continue
-        if not _first(n.get("visible", 1)):
+        if not first_key(n.get("visible", 1)):
             hidden.append(n.label)
             continue
         pairs.append((n, target))
@@ -198,7 +167,7 @@ def _meshes_at(scene: Scene, path: str, time: float | None, *, node: str | None,
             raise MeshError("choose either a --node or the whole scene", path)
         for n, plugin in _scene_nodes(scene, path, notes):
             mesh = _mesh_from_plugin(scene, plugin, path, time)
-            t = _at(n.get("transform"), time)
+            t = key_at(n.get("transform"), time)
             if isinstance(t, Transform):
                 mesh.transform = t.to_4x4()
             _name_materials(mesh, n)
@@ -210,7 +179,7 @@ def _meshes_at(scene: Scene, path: str, time: float | None, *, node: str | None,
         mesh = _mesh_from_plugin(scene, p, path, time)
         user = users.get(p.label)
         if user is not None:
-            t = _at(user.get("transform"), time)
+            t = key_at(user.get("transform"), time)
             if isinstance(t, Transform):
                 mesh.transform = t.to_4x4()
             if apply_transform:
@@ -236,7 +205,6 @@ def key_times(scene: Scene, path: str, *, node: str | None = None, apply_transfo
               whole_scene: bool = False) -> list[float]:
     """Sorted key times of every ``interpolate`` parameter of the meshes that would be read (and of
     their Nodes' transforms when baked); empty for a static selection."""
-    times: set[float] = set()
     if whole_scene:
         pairs = _scene_nodes(scene, path, None)
         plugins, nodes = [p for _, p in pairs], [n for n, _ in pairs]
@@ -244,16 +212,8 @@ def key_times(scene: Scene, path: str, *, node: str | None = None, apply_transfo
         plugins = _selected(scene, path, node)
         users = _geometry_users(scene)
         nodes = [users[p.label] for p in plugins if p.label in users] if apply_transform else []
-    for p in plugins:
-        for param in MESH_PARAMS:
-            value = p.get(param, None)
-            if isinstance(value, Interpolated):
-                times.update(float(t) for t in value.times)
-    for n in nodes:
-        value = n.get("transform", None)
-        if isinstance(value, Interpolated):
-            times.update(float(t) for t in value.times)
-    return sorted(times)
+    return animated_key_times([p.get(param, None) for p in plugins for param in MESH_PARAMS]
+                              + [n.get("transform", None) for n in nodes])
 
 
 def read_vrscene_frames(path: str, frames: tuple[float, float], *, node: str | None = None,
@@ -288,31 +248,6 @@ class MaterialInfo:
     roughness: float | None = None
     metalness: float | None = None
     texture: str | None = None
-
-
-def mesh_params(tri: TriMesh, first_map_channel: int = 1) -> dict[str, Any]:
-    """GeomStaticMesh parameters for a triangle mesh (big lists become ZIPC through the writer);
-    map channels are numbered from ``first_map_channel`` in order (``-mapChannel``)."""
-    params: dict[str, Any] = {
-        "vertices": TypedList("ListVector", tri.positions.astype(np.float32)),
-        "faces": TypedList("ListInt", tri.faces.reshape(-1).astype(np.int32)),
-    }
-    if tri.normals is not None and tri.normal_faces is not None:
-        params["normals"] = TypedList("ListVector", tri.normals.astype(np.float32))
-        params["faceNormals"] = TypedList("ListInt", tri.normal_faces.reshape(-1).astype(np.int32))
-    uv = [c for c in tri.channels]
-    if uv:
-        params["map_channels"] = [[first_map_channel + i, TypedList("ListVector", c.values.astype(np.float32)),
-                                   TypedList("ListInt", c.corners.reshape(-1).astype(np.int32))]
-                                  for i, c in enumerate(uv)]
-        params["map_channels_names"] = TypedList("ListString", [c.name for c in uv])
-    if tri.material_ids is not None:
-        params["face_mtlIDs"] = TypedList("ListInt", tri.material_ids.astype(np.int32))
-    if tri.edge_visibility is not None:
-        params["edge_visibility"] = TypedList("ListInt", pack_edge_visibility(tri.edge_visibility))
-    if tri.velocities is not None:
-        params["velocities"] = TypedList("ListVector", tri.velocities.astype(np.float32))
-    return params
 
 
 def safe_name(name: str) -> str:
@@ -350,7 +285,7 @@ def build_scene(meshes: Iterable[TriMesh], *, nodes: bool = True, materials: lis
             brdf_params: dict[str, Any] = {"diffuse": _color(info.base_color), "fresnel": 1}
             if info.texture:
                 bitmap = scene.add("BitmapBuffer", unique(f"{safe_name(label)}@bitmap"),
-                                   {"file": info.texture.replace(os.sep, "/"), "color_space": 2})
+                                   {"file": info.texture.replace(os.sep, "/"), COLOR_SPACE: SRGB})
                 uvw = scene.add("UVWGenChannel", unique(f"{safe_name(label)}@uvw"), {"uvw_channel": first_map_channel})
                 brdf_params["diffuse"] = scene.add("TexBitmap", unique(f"{safe_name(label)}@tex"),
                                                    {"bitmap": bitmap, "uvwgen": uvw})
@@ -372,7 +307,7 @@ def build_scene(meshes: Iterable[TriMesh], *, nodes: bool = True, materials: lis
         if proxy_file is not None:
             geom = scene.add("GeomMeshFile", unique(f"{base}@proxy"), {"file": proxy_file})
         else:
-            geom = scene.add("GeomStaticMesh", unique(f"{base}@mesh"), mesh_params(tri, first_map_channel))
+            geom = scene.add("GeomStaticMesh", unique(f"{base}@mesh"), static_mesh_params(tri, first_map_channel))
         if nodes:
             scene.add("Node", unique(f"{base}@node"), {
                 "geometry": geom, "material": material_for(tri, base), "transform": Transform()})

@@ -3,12 +3,16 @@ references, keyframed values and quoted strings that remember their quote style.
 
 Typed lists decode to NumPy arrays (int32, float32, (n, 3) float32); a generic ``List(...)`` is a
 Python list of values.
+
+Animated values: :class:`Interpolated` keeps the keys; ``first_key``, ``key_at``, ``keyframes``,
+``key_values`` and ``key_times`` read any parameter value the same way whether or not it is
+animated, so that no feature writes its own ``isinstance(value, Interpolated)`` branch.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Iterator, Sequence
+from typing import Any, Iterable, Iterator, Sequence
 
 import numpy as np
 
@@ -205,8 +209,14 @@ class Interpolated:
     def times(self) -> list[float]:
         return [t for t, _ in self.keys]
 
+    @property
+    def values(self) -> list[Any]:
+        """The key values in file order (parallel to :attr:`times`)."""
+        return [v for _, v in self.keys]
+
     def at(self, time: float) -> Any:
-        """The key value in force at ``time`` (stepped: the last key at or before it)."""
+        """The key value in force at ``time``: stepped, the last key at or before it (the first key
+        in file order before them all), never a blend of two keys."""
         chosen = self.keys[0][1]
         for t, v in sorted(self.keys, key=lambda k: k[0]):
             if t <= time:
@@ -214,6 +224,7 @@ class Interpolated:
         return chosen
 
     def first(self) -> Any:
+        """The first key's value in file order: what a reader without a time takes."""
         return self.keys[0][1]
 
     def __eq__(self, other: object) -> bool:
@@ -243,3 +254,37 @@ def values_equal(a: Any, b: Any) -> bool:
     if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
         return len(a) == len(b) and all(values_equal(x, y) for x, y in zip(a, b))
     return bool(a == b)
+
+
+# -- animated or not: one way to read a parameter value ----------------------------------------------
+
+def first_key(value: Any) -> Any:
+    """An ``interpolate`` value's first key (:meth:`Interpolated.first`); any other value as it is."""
+    return value.first() if isinstance(value, Interpolated) else value
+
+
+def key_at(value: Any, time: float | None) -> Any:
+    """An ``interpolate`` value's key in force at ``time`` (:meth:`Interpolated.at`; the first key
+    when ``time`` is None); any other value as it is."""
+    if not isinstance(value, Interpolated):
+        return value
+    return value.first() if time is None else value.at(time)
+
+
+def keyframes(value: Any) -> list[tuple[float | None, Any]]:
+    """``(time, value)`` of every key of an ``interpolate`` value, times as floats, in file order;
+    ``[(None, value)]`` for a plain value."""
+    if isinstance(value, Interpolated):
+        return [(float(t), v) for t, v in value.keys]
+    return [(None, value)]
+
+
+def key_values(value: Any) -> list[Any]:
+    """Every value a parameter takes: the keys of an ``interpolate`` value, else ``[value]``."""
+    return value.values if isinstance(value, Interpolated) else [value]
+
+
+def key_times(values: Iterable[Any]) -> list[float]:
+    """The distinct key times, ascending, of the ``interpolate`` values among ``values`` (empty when
+    none is animated)."""
+    return sorted({float(t) for v in values if isinstance(v, Interpolated) for t in v.times})

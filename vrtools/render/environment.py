@@ -26,10 +26,11 @@ from typing import Any, Callable
 import numpy as np
 
 from ..parse import AColor, Color, Matrix, OutputRef, PluginRef, Scene
+from ..vray.bitmap import Transfer, transfer
 from .params import Warnings, number, value
 
 LUMA = np.array([0.2126, 0.7152, 0.0722])
-_IMAGE_CACHE: dict[tuple[str, float, int, int, float], np.ndarray] = {}
+_IMAGE_CACHE: dict[tuple[str, float, Transfer], np.ndarray] = {}
 
 
 # -- equirectangular convention ----------------------------------------------------------------
@@ -280,37 +281,25 @@ def _orthonormal(m: np.ndarray, who: str, w: Warnings) -> np.ndarray:
 
 
 def load_image(path: str, buf: Any, w: Warnings) -> np.ndarray | None:
-    """Linear RGB float64 (H, W, 3) of a BitmapBuffer's file (cached per file and colour settings).
-
-    Decoding follows the schema: ``transfer_function`` (0 linear, 1 gamma, 2 sRGB, 3 auto) when the
-    plugin sets it, else ``color_space`` (0 linear, 1 inverse ``gamma`` i.e. x^(1/gamma), 2 sRGB)."""
-    tf_raw = buf.get("transfer_function", None)
-    if tf_raw is not None:
-        tf = int(number(buf, "transfer_function", w, 1))
-    else:
-        tf = int(number(buf, "color_space", w, 1))
-    gamma = number(buf, "gamma", w, 1.0)
-    key = (os.path.abspath(path), os.path.getmtime(path), tf, int(tf_raw is not None), gamma)
+    """Linear RGB float64 (H, W, 3) of a BitmapBuffer's file (cached per file and colour settings),
+    decoded as :mod:`vrtools.vray.bitmap` says (``transfer_function`` when written, else
+    ``color_space``), exactly as a surface texture of the same bitmap is."""
+    tf = transfer(buf)
+    key = (os.path.abspath(path), os.path.getmtime(path), tf)
     if key in _IMAGE_CACHE:
         return _IMAGE_CACHE[key]
     try:
         import OpenImageIO as oiio
         ib = oiio.ImageBuf(path)
         px = np.asarray(ib.get_pixels(oiio.FLOAT), dtype=np.float64)
-        fmt = str(ib.spec().format)
+        is_float = ib.spec().format.basetype in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE)
     except Exception as exc:  # noqa: BLE001 - an unreadable image is a warning, not a crash
         w.add(f"BitmapBuffer {buf.name}: cannot read '{path}' ({exc})")
         return None
     if px.ndim == 2:
         px = px[:, :, None]
     rgb = np.repeat(px[..., :1], 3, axis=2) if px.shape[2] < 3 else px[..., :3]
-    if tf == 3:
-        tf = 0 if ("float" in fmt or "half" in fmt) else 2
-    if tf == 2:
-        rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((np.maximum(rgb, 0) + 0.055) / 1.055) ** 2.4)
-    elif tf == 1 and gamma > 0 and gamma != 1.0:
-        rgb = np.power(np.maximum(rgb, 0.0), 1.0 / gamma)
-    rgb = np.ascontiguousarray(rgb)
+    rgb = np.ascontiguousarray(tf.decode(rgb, is_float))
     _IMAGE_CACHE[key] = rgb
     return rgb
 

@@ -1,6 +1,10 @@
 """Geometry plugins to object-space triangle meshes (GeomStaticMesh, GeomMeshFile, base meshes), and
 the expansion of Nodes and instancers (Instancer, Instancer2, nested) into world placements.
 
+The mesh data itself is decoded by the semantics layer (``vrtools.vray.mesh`` for GeomStaticMesh,
+``vrtools.vray.vrmesh`` for the .vrmesh a GeomMeshFile loads); here it becomes float64 arrays, and
+what does not fit is warned about and left out.
+
 Approximated: instances are placed at the instancer's time (velocity transforms, i.e. motion blur,
 are ignored), per-instance object IDs, user attributes and map-channel overrides are not used, and
 instances with primary visibility off are rendered visible (warned). GeomParticleSystem is not
@@ -17,6 +21,8 @@ from typing import Any
 import numpy as np
 
 from ..parse import PluginRef, Scene, Transform
+from ..vray.mesh import MapChannel, mesh_sample
+from ..vray.vrmesh import read_vrmesh
 from .params import Warnings, number, referenced, transform, value
 
 
@@ -32,43 +38,32 @@ class MeshArrays(tuple):
         return obj
 
 
-def _static_channels(geom: Any, tris: int, w: Warnings) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """GeomStaticMesh ``map_channels``: List(List(index, ListVector uvw, ListInt faces), ...)."""
-    out: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-    chans = value(geom, "map_channels")
-    for ch in chans if isinstance(chans, list) else []:
-        ch = getattr(ch, "items", ch)
-        if not (isinstance(ch, (list, tuple)) and len(ch) == 3):
-            w.add(f"GeomStaticMesh {geom.name}: a map channel is not List(index, uvw, faces); it is ignored")
-            continue
-        idx, uvw, fc = (getattr(x, "items", x) for x in ch)
-        try:
-            uvw = np.asarray(uvw, np.float32).reshape(-1, 3)
-            fc = np.asarray(fc, np.int64).reshape(-1, 3)
-        except (TypeError, ValueError):
-            w.add(f"GeomStaticMesh {geom.name}: map channel {idx} cannot be read; it is ignored")
-            continue
-        if len(fc) != tris or (fc.size and (fc.min() < 0 or fc.max() >= len(uvw))):
-            w.add(f"GeomStaticMesh {geom.name}: map channel {idx} faces do not match the mesh; it is ignored")
-            continue
-        out.setdefault(int(idx), (uvw, fc))
-    return out
+#: The GeomStaticMesh parameters the renderer uses (velocities and edge visibility are not decoded).
+_RENDERED = ("vertices", "faces", "normals", "faceNormals", "face_mtlIDs", "map_channels")
+
+Entry = tuple[Any, MapChannel | None] | None
+"""One ``map_channels`` entry: None when it is not a list of three, else (its index as written, the
+channel decoded, or None when its items are not a number, a vector list and an int list)."""
 
 
-def _vrmesh_channels(reader: Any, m: Any, tris: int, geom: Any, w: Warnings
-                     ) -> dict[int, tuple[np.ndarray, np.ndarray]]:
-    """The UV channels of a .vrmesh TriMesh, keyed by the file's channel index."""
-    try:
-        info = reader.map_channel_info() if m.channels else []
-    except Exception:  # noqa: BLE001 - the geometry was read; channels are optional
-        info = []
+def _channel_table(entries: list[Entry], tris: int, who: str, w: Warnings) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """Map channel index -> (uvw (m, 3) float32, per-triangle corners (T, 3)) of the channels that fit
+    the mesh (the first of a repeated index); each one that does not is warned about and ignored."""
     out: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-    for row, ch in zip(info, m.channels):
+    for entry in entries:
+        if entry is None:
+            w.add(f"{who}: a map channel is not List(index, uvw, faces); it is ignored")
+            continue
+        index, ch = entry
+        if ch is None or ch.index is None or ch.corners.size % 3:
+            w.add(f"{who}: map channel {index} cannot be read; it is ignored")
+            continue
+        uvw = np.asarray(ch.values, np.float32).reshape(-1, 3)
         fc = np.asarray(ch.corners, np.int64).reshape(-1, 3)
-        if len(fc) != tris:
-            w.add(f"GeomMeshFile {geom.name}: map channel {row['index']} does not match the faces; it is ignored")
+        if len(fc) != tris or (fc.size and (fc.min() < 0 or fc.max() >= len(uvw))):
+            w.add(f"{who}: map channel {index} faces do not match the mesh; it is ignored")
             continue
-        out[int(row["index"])] = (np.asarray(ch.values, np.float32).reshape(-1, 3), fc)
+        out.setdefault(ch.index, (uvw, fc))
     return out
 
 
@@ -76,13 +71,15 @@ def mesh_of(scene: Scene, geom: Any, w: Warnings, base_dir: str, depth: int = 0)
     """(vertices (n,3), faces (T,3), normals, normal_faces, face_mtlIDs) in object space, or None."""
     t = geom.type
     if t == "GeomStaticMesh":
-        v = value(geom, "vertices")
-        f = value(geom, "faces")
+        m = mesh_sample(geom, params=_RENDERED)     # the first key of an animated mesh
+        for name, kind in m.unreadable():
+            w.add(f"GeomStaticMesh {geom.name}: '{name}' is not {kind}; it is ignored")
+        v, f = m.vectors("vertices"), m.ints("faces")
         if v is None or f is None:
             return None
         v = np.asarray(v, dtype=np.float64).reshape(-1, 3)
         f = np.asarray(f, dtype=np.int64).reshape(-1, 3)
-        n, nf = value(geom, "normals"), value(geom, "faceNormals")
+        n, nf = m.vectors("normals"), m.ints("faceNormals")
         if n is not None and nf is not None:
             n = np.asarray(n, dtype=np.float64).reshape(-1, 3)
             nf = np.asarray(nf, dtype=np.int64).reshape(-1, 3)
@@ -91,31 +88,32 @@ def mesh_of(scene: Scene, geom: Any, w: Warnings, base_dir: str, depth: int = 0)
                 n = nf = None
         else:
             n = nf = None
-        ids = value(geom, "face_mtlIDs")
+        ids = m.ints("face_mtlIDs")
         ids = None if ids is None else np.asarray(ids, dtype=np.int64).reshape(-1)
         if f.size and (f.max() >= len(v) or f.min() < 0):
             w.add(f"GeomStaticMesh {geom.name}: face indices out of range; the mesh is skipped")
             return None
-        return MeshArrays((v, f, n, nf, ids), _static_channels(geom, len(f), w))
+        entries: list[Entry] = [None if item is None else (item[0], ch)
+                                for item, ch in zip(m.channel_items(), m.map_channels())]
+        return MeshArrays((v, f, n, nf, ids), _channel_table(entries, len(f), f"GeomStaticMesh {geom.name}", w))
     if t == "GeomMeshFile":
-        from ..convert.vrmesh import read_vrmesh
         path = str(value(geom, "file") or "")
         full = path if os.path.isabs(path) else os.path.join(base_dir, path)
         if not path.lower().endswith(".vrmesh"):
             w.add(f"GeomMeshFile {geom.name}: only .vrmesh files are read ({path!r} skipped)")
             return None
         try:
-            reader = read_vrmesh(full)
-            m = reader.mesh()
+            tri = read_vrmesh(full).mesh()
         except Exception as exc:  # noqa: BLE001 - reported, the object is skipped
             w.add(f"GeomMeshFile {geom.name}: cannot read {path!r} ({exc}); the object is skipped")
             return None
-        faces = np.asarray(m.faces, np.int64).reshape(-1, 3)
-        return MeshArrays((np.asarray(m.positions, np.float64), faces,
-                           None if m.normals is None else np.asarray(m.normals, np.float64),
-                           None if m.normal_faces is None else np.asarray(m.normal_faces, np.int64).reshape(-1, 3),
-                           None if m.material_ids is None else np.asarray(m.material_ids, np.int64)),
-                          _vrmesh_channels(reader, m, len(faces), geom, w))
+        faces = np.asarray(tri.faces, np.int64).reshape(-1, 3)
+        return MeshArrays((np.asarray(tri.positions, np.float64), faces,
+                           None if tri.normals is None else np.asarray(tri.normals, np.float64),
+                           None if tri.normal_faces is None else np.asarray(tri.normal_faces, np.int64).reshape(-1, 3),
+                           None if tri.material_ids is None else np.asarray(tri.material_ids, np.int64)),
+                          _channel_table([(c.index, c) for c in tri.channels], len(faces),
+                                         f"GeomMeshFile {geom.name}", w))
     if t in ("GeomStaticSmoothedMesh", "GeomDisplacedMesh") and depth < 8:
         base = value(geom, "mesh")
         w.add(f"{t} {geom.name}: rendered as its base mesh (no subdivision/displacement)")

@@ -7,7 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from ..parse import AColor, Color, Interpolated, OutputRef, PluginRef, Transform, TypedList
+from ..parse import AColor, Color, OutputRef, PluginRef, Transform, TypedList
+from ..parse.values import first_key
 
 GREY = np.array([0.5, 0.5, 0.5])
 
@@ -25,9 +26,9 @@ class Warnings:
 
 
 def value(plugin: Any, name: str) -> Any:
-    val = plugin.get(name)
-    if isinstance(val, Interpolated):
-        val = val.first()
+    """A parameter as the renderer reads it: the first key of an animated value, a ``TypedList``
+    unwrapped to its items."""
+    val = first_key(plugin.get(name))
     if isinstance(val, TypedList):  # scenes built in memory keep the writer's wrapper
         val = val.items
     return val

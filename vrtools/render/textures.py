@@ -9,11 +9,11 @@ parameters the renderer does not texture.
 Rendered: TexBitmap + BitmapBuffer (OpenImageIO, loaded once per file; bilinear or nearest
 lookup, ``tile``, ``placement_type`` crop/place, ``color_mult``/``color_offset``, ``invert``,
 ``alpha_from_intensity``, ``default_color`` outside the texture, ``nouvw_color`` where the mesh
-has no such channel; ``color_space``/``transfer_function``: 0 linear, 1 ``pixel ** (1 / gamma)``,
-2 sRGB decoding), TexChecker over UV, TexAColorOp (all outputs below), TexAColor/TexFloat/TexInt,
-UVWGenChannel (``uvw_channel``, ``uvw_transform``, ``wrap_u/v/w`` tile/mirror, ``crop_u/v/w``,
-a nested ``uvwgen``) and UVWGenMayaPlace2dTexture (``repeat``, ``offset``, ``rotate_uv``,
-``mirror``, ``wrap``).
+has no such channel; texels decoded as :mod:`vrtools.vray.bitmap` says: ``transfer_function`` when
+written, else ``color_space``), TexChecker over UV, TexAColorOp (all outputs below),
+TexAColor/TexFloat/TexInt, UVWGenChannel (``uvw_channel``, ``uvw_transform``, ``wrap_u/v/w``
+tile/mirror, ``crop_u/v/w``, a nested ``uvwgen``) and UVWGenMayaPlace2dTexture (``repeat``,
+``offset``, ``rotate_uv``, ``mirror``, ``wrap``).
 
 Approximated, each with a warning naming the plugin: BitmapBuffer ``filter_type`` mip-map and
 area filters (there are no ray differentials: a plain bilinear lookup, averaged by the pixel's
@@ -32,21 +32,18 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..parse import AColor, Color, Interpolated, OutputRef, PluginRef, Scene, Transform, TypedList
+from ..parse import AColor, Color, OutputRef, PluginRef, Scene, Transform
+from ..vray.bitmap import transfer
+from .params import value as param_value
 
 _MODES = {0: "result_a", 1: "result_b", 2: "product", 3: "sum", 4: "difference", 5: "power", 6: "division",
           7: "minimum", 8: "maximum", 9: "absolute_difference", 22: "average"}
 FIRST_CHANNEL = -1   # "the first channel the mesh has" (UVWGenChannel uvw_channel=-1, or no uvwgen at all)
 
 
-def _value(plugin: Any, name: str) -> Any:
-    v = plugin.get(name)
-    v = v.first() if isinstance(v, Interpolated) else v
-    return v.items if isinstance(v, TypedList) else v
-
-
 def _num(plugin: Any, name: str, default: float) -> float:
-    v = _value(plugin, name)
+    """A number parameter (first key), ``default`` for a texture or what is not a number (no warning)."""
+    v = param_value(plugin, name)
     try:
         return default if v is None or isinstance(v, (PluginRef, OutputRef)) else float(v)
     except (TypeError, ValueError):
@@ -335,10 +332,6 @@ def sample_image(img: np.ndarray | Image, u: np.ndarray, v: np.ndarray, *, neare
     return top * (1 - fy) + bot * fy
 
 
-def srgb_to_linear(c: np.ndarray) -> np.ndarray:
-    return np.where(c <= 0.04045, c / 12.92, ((np.maximum(c, 0) + 0.055) / 1.055) ** 2.4)
-
-
 # ----------------------------------------------------------------------------------------- evaluator
 class TextureEvaluator:
     """Texture references to evaluable ``Tex`` trees (cached per (plugin, output)) and constants."""
@@ -395,7 +388,7 @@ class TextureEvaluator:
         if t == "TexAColorOp":
             return self._acolorop(p, output, depth)
         if t in ("TexAColor", "TexFloat", "TexInt"):
-            return self.node(_value(p, "texture"), depth)
+            return self.node(param_value(p, "texture"), depth)
         if t in ("TexBitmap", "TexChecker"):
             base = self._bitmap(p, depth) if t == "TexBitmap" else self._checker(p, depth)
             return None if base is None else _select(base, output, p, self.warn)
@@ -403,10 +396,10 @@ class TextureEvaluator:
         return None
 
     def _acolorop(self, p: Any, output: str | None, depth: int) -> Tex:
-        a = func(lambda x, m: x * m, self._or(_value(p, "color_a"), depth, (0, 0, 0, 1)),
-                 self._or(_value(p, "mult_a"), depth, (1, 1, 1, 1)))
-        b = func(lambda x, m: x * m, self._or(_value(p, "color_b"), depth, (0, 0, 0, 1)),
-                 self._or(_value(p, "mult_b"), depth, (1, 1, 1, 1)))
+        a = func(lambda x, m: x * m, self._or(param_value(p, "color_a"), depth, (0, 0, 0, 1)),
+                 self._or(param_value(p, "mult_a"), depth, (1, 1, 1, 1)))
+        b = func(lambda x, m: x * m, self._or(param_value(p, "color_b"), depth, (0, 0, 0, 1)),
+                 self._or(param_value(p, "mult_b"), depth, (1, 1, 1, 1)))
         out = output or _MODES.get(int(_num(p, "mode", 0)), "result_a")
 
         def one(fn: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
@@ -432,10 +425,10 @@ class TextureEvaluator:
     def _common(self, p: Any, depth: int) -> dict[str, Any]:
         if int(_num(p, "uv_noise_on", 0)) or _num(p, "jitter", 0):
             self.warn(f"{p.type} {p.name}: UV noise / jitter is not rendered")
-        return {"mult": self._or(_value(p, "color_mult"), depth, (1, 1, 1, 1)),
-                "offset": self._or(_value(p, "color_offset"), depth, (0, 0, 0, 0)),
-                "nouvw": self._or(_value(p, "nouvw_color"), depth, (0.5, 0.5, 0.5, 1)),
-                "default": self._or(_value(p, "default_color"), depth, (0, 0, 0, 0)),
+        return {"mult": self._or(param_value(p, "color_mult"), depth, (1, 1, 1, 1)),
+                "offset": self._or(param_value(p, "color_offset"), depth, (0, 0, 0, 0)),
+                "nouvw": self._or(param_value(p, "nouvw_color"), depth, (0.5, 0.5, 0.5, 1)),
+                "default": self._or(param_value(p, "default_color"), depth, (0, 0, 0, 0)),
                 "invert": bool(int(_num(p, "invert", 0))), "alpha_from": int(_num(p, "alpha_from_intensity", 0)),
                 "alpha_mult": _num(p, "alpha_mult", 1.0), "alpha_offset": _num(p, "alpha_offset", 0.0),
                 "tile": int(_num(p, "tile", 1)) if p.type == "TexBitmap" else 1,
@@ -443,9 +436,9 @@ class TextureEvaluator:
                               (_num(p, "u", 0.0), _num(p, "v", 0.0), _num(p, "w", 1.0), _num(p, "h", 1.0)))}
 
     def _checker(self, p: Any, depth: int) -> Tex | None:
-        white = self._or(_value(p, "white_color"), depth, (1, 1, 1, 1))
-        black = self._or(_value(p, "black_color"), depth, (0, 0, 0, 0))
-        uv = self.uvgen(_value(p, "uvwgen"), p)
+        white = self._or(param_value(p, "white_color"), depth, (1, 1, 1, 1))
+        black = self._or(param_value(p, "black_color"), depth, (0, 0, 0, 0))
+        uv = self.uvgen(param_value(p, "uvwgen"), p)
         common = self._common(p, depth)
         if uv is None:
             return self._mean_only(Checker(white, black, ChannelGen(FIRST_CHANNEL, np.eye(4), (0, 0, 0), (0, 0, 0)),
@@ -455,7 +448,7 @@ class TextureEvaluator:
         return tex
 
     def _bitmap(self, p: Any, depth: int) -> Tex | None:
-        ref = _value(p, "bitmap")
+        ref = param_value(p, "bitmap")
         buf = self.scene.get(ref.name) if isinstance(ref, PluginRef) else None
         if buf is None or buf.type != "BitmapBuffer":
             self.warn(f"TexBitmap {p.name}: no BitmapBuffer")
@@ -470,7 +463,7 @@ class TextureEvaluator:
         if int(_num(buf, "interpolation", 0)) not in (0, 3):
             self.warn(f"BitmapBuffer {buf.name}: interpolation {int(_num(buf, 'interpolation', 0))} "
                       "rendered as bilinear")
-        uv = self.uvgen(_value(p, "uvwgen"), p)
+        uv = self.uvgen(param_value(p, "uvwgen"), p)
         common = self._common(p, depth)
         note = f"TexBitmap {p.name}: rendered as the image's average colour"
         if uv is None:
@@ -487,7 +480,7 @@ class TextureEvaluator:
     def _image(self, buf: Any) -> Image | None:
         """The BitmapBuffer's pixels as linear RGBA (8-bit files stay 8-bit with a decoding
         table), read once per file and buffer."""
-        path = str(_value(buf, "file") or "")
+        path = str(param_value(buf, "file") or "")
         full = path if os.path.isabs(path) else os.path.join(self.base_dir, path)
         key = f"{full}|{buf.name}"
         if key in self.images:
@@ -511,18 +504,10 @@ class TextureEvaluator:
         rgb = np.repeat(px[:, :, :1], 3, axis=2) if nch < 3 else px[:, :, :3]
         one = 255 if is_byte else 1.0
         alpha = px[:, :, 3:4] if nch >= 4 else (px[:, :, 1:2] if nch == 2 else np.full_like(px[:, :, :1], one))
-        mode = int(_num(buf, "color_space" if "color_space" in buf or "transfer_function" not in buf
-                        else "transfer_function", 1))
-        if mode == 3:          # auto: sRGB for integer files, linear for float ones
-            mode = 0 if is_float else 2
-        g = _num(buf, "gamma", 1.0)
+        tf = transfer(buf)                # transfer_function when written, else color_space (vray.bitmap)
 
         def decode(c: np.ndarray) -> np.ndarray:
-            if mode == 2:
-                return srgb_to_linear(c)
-            if mode == 1 and g > 0 and g != 1.0:
-                return np.power(np.maximum(c, 0), 1.0 / g)
-            return c
+            return tf.decode(c, is_float)
         if is_byte:
             img = Image(np.ascontiguousarray(np.concatenate([rgb, alpha], axis=2), dtype=np.uint8),
                         decode(np.arange(256) / 255.0).astype(np.float64))
@@ -543,16 +528,16 @@ class TextureEvaluator:
         if ref.name in self.uvgens:
             return self.uvgens[ref.name]
         g = self.scene[ref.name]
-        inner_ref = _value(g, "uvwgen")
+        inner_ref = param_value(g, "uvwgen")
         inner = self.uvgen(inner_ref, g, depth + 1) if inner_ref is not None else None
         out: UVGen | None
         if g.type == "UVWGenChannel":
-            m = _value(g, "uvw_transform")
+            m = param_value(g, "uvw_transform")
             mat = m.to_4x4() if isinstance(m, Transform) else np.eye(4)
-            if "uvw_transform_tex" in g and isinstance(_value(g, "uvw_transform_tex"), (PluginRef, OutputRef)):
+            if "uvw_transform_tex" in g and isinstance(param_value(g, "uvw_transform_tex"), (PluginRef, OutputRef)):
                 self.warn(f"UVWGenChannel {g.name}: a textured uvw_transform_tex is not evaluated")
-            if isinstance(_value(g, "tex_transform"), Transform) and not np.allclose(
-                    _value(g, "tex_transform").to_4x4(), np.eye(4)):
+            if isinstance(param_value(g, "tex_transform"), Transform) and not np.allclose(
+                    param_value(g, "tex_transform").to_4x4(), np.eye(4)):
                 self.warn(f"UVWGenChannel {g.name}: tex_transform is ignored")
             out = ChannelGen(int(_num(g, "uvw_channel", 1)), mat,
                              tuple(int(_num(g, f"wrap_{k}", 0)) for k in "uvw"),   # type: ignore[arg-type]
@@ -560,7 +545,7 @@ class TextureEvaluator:
                              None if inner_ref is None else inner)
         elif g.type == "UVWGenMayaPlace2dTexture":
             def pick(name: str, default: float) -> float:
-                tex = _value(g, name + "_tex") if name + "_tex" in g else None
+                tex = param_value(g, name + "_tex") if name + "_tex" in g else None
                 return float(tex) if isinstance(tex, (int, float)) else _num(g, name, default)
             odd = [k for k, d in (("coverage_u", 1), ("coverage_v", 1), ("translate_frame_u", 0),
                                   ("translate_frame_v", 0), ("rotate_frame", 0), ("noise_u", 0), ("noise_v", 0))

@@ -56,3 +56,11 @@ def test_zipc_payload_and_animation() -> None:
     assert where(d) == [("VR502", 3, 9)]
     assert d[0].message == ("'faces'[70] is 4 at frame 5 but 'vertices' has 4 entries (valid 0 to 3); "
                             "1 of 90 indices is out of range")
+
+
+def test_generic_lists_are_read_as_v_ray_coerces_them() -> None:
+    """``List(Vector(...), ...)`` and ``List(0, 1, 2)`` are vector and int lists to V-Ray (and to
+    render and convert, which read meshes through vrtools.vray.mesh), so they are checked too."""
+    text = mesh(vertices="List(Vector(0,0,0),Vector(1,0,0),Vector(0,1,0))", faces="List(0,1,3)")
+    assert [x.message for x in lint(text, "VR502")] == [
+        "'faces'[2] is 3 but 'vertices' has 3 entries (valid 0 to 2); 1 of 3 indices is out of range"]

@@ -49,8 +49,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ...vray.mesh import MapChannel, MeshError
 from ..merge import bake_transform, corner_faces, reverse_winding
-from ..mesh import MapChannel, MeshData, MeshError, malformed_as_mesh_error
+from ..mesh import MeshData, malformed_as_mesh_error
 from .abc_archive import FLOAT_PODS, INT_PODS, AbcObject, Archive, PropertyHeader
 from .topology import CornerTopology, check_range
 

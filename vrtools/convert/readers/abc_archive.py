@@ -25,7 +25,7 @@ from typing import NoReturn
 
 import numpy as np
 
-from ..mesh import MeshError
+from ...vray.mesh import MeshError
 
 log = logging.getLogger(__name__)
 

@@ -33,7 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..mesh import MapChannel, MeshData, MeshError, malformed_as_mesh_error, read_input
+from ...vray.mesh import MapChannel, MeshError, read_input
+from ..mesh import MeshData, malformed_as_mesh_error
 from ..merge import bake_transform, merge_meshes
 
 log = logging.getLogger(__name__)

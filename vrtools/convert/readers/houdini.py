@@ -60,7 +60,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..mesh import MapChannel, MeshData, MeshError, read_input
+from ...vray.mesh import MapChannel, MeshError, read_input
+from ..mesh import MeshData
 from .houdini_json import decode_binary_json, decode_text_json, unwrap
 
 __all__ = ["HOUDINI_SUFFIXES", "HoudiniFile", "decode_binary_json", "is_houdini_path", "load_houdini",

@@ -13,7 +13,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..mesh import MeshError
+from ...vray.mesh import MeshError
 
 # --------------------------------------------------------------------------------------------
 # compression wrappers

@@ -63,7 +63,8 @@ from typing import Any
 
 import numpy as np
 
-from ..mesh import MapChannel, MeshData, MeshError, read_input
+from ...vray.mesh import MapChannel, MeshError, read_input
+from ..mesh import MeshData
 
 __all__ = ["CHUNK_BYTES", "MaterialInfo", "ObjFile", "load_obj", "read_mtl", "read_obj", "read_obj_materials"]
 
@@ -332,7 +333,7 @@ class _Reader:
             raw = raw.replace(b"\r", b"\n")
         start = 0
         if line > 1:
-            start = int(_positions(np.frombuffer(raw, np.uint8), _NL)[line - 2]) + 1
+            start = int(byte_positions(np.frombuffer(raw, np.uint8), _NL)[line - 2]) + 1
         end = _line_end(raw, start)
         return _Chunk(self, raw[start:end], line, start == 0).line_text(0)
 
@@ -548,7 +549,7 @@ class _Chunk:
     def _file_lines(self, line_idx: np.ndarray) -> np.ndarray:
         """File line numbers of these line-table entries."""
         if self.joined:          # continuations removed newlines: count the file's own
-            nl_orig = _positions(np.frombuffer(self.raw, np.uint8), _NL)
+            nl_orig = byte_positions(np.frombuffer(self.raw, np.uint8), _NL)
             return np.searchsorted(nl_orig, self.starts[line_idx]) + self.first_line
         return line_idx.astype(np.int64) + self.first_line
 
@@ -568,10 +569,10 @@ class _Chunk:
         if not buf.endswith(b"\n"):
             buf += b"\n"                      # every line ends with \n
         arr = np.frombuffer(buf, np.uint8)
-        self.nl = _positions(arr, _NL)
+        self.nl = byte_positions(arr, _NL)
         if b"#" in buf:
             arr = np.array(arr)
-            hashes = _positions(arr, _HASH)
+            hashes = byte_positions(arr, _HASH)
             line_end = self.nl[np.searchsorted(self.nl, hashes)]
             first = np.ones(hashes.shape, bool)
             first[1:] = line_end[1:] != line_end[:-1]
@@ -634,7 +635,7 @@ class _Chunk:
                  what: str) -> tuple[np.ndarray, np.ndarray]:
         """All numbers of ``text`` (whole lines starting at ``ls``, keys blanked) and the count of
         numbers per line."""
-        tok = _token_starts(np.frombuffer(text, np.uint8))
+        tok = token_starts(np.frombuffer(text, np.uint8))
         counts = np.diff(np.searchsorted(tok, ls), append=tok.size)
         return self._parse(lines, text, ls, counts, dtype, what), counts
 
@@ -644,7 +645,7 @@ class _Chunk:
         total = int(counts.sum())
         if total == 0:
             return np.zeros(0, dtype)
-        values = _parsed(text, dtype, total)
+        values = parse_numbers(text, dtype, total)
         if values is not None:
             return values
         control = _CONTROL.search(text)
@@ -750,7 +751,7 @@ class _Chunk:
         text, ls = self._gather(lines)
         self._one_key_per_line(lines, text, b"f", "face")
         blanked = text.translate(_FACE_TABLE)        # 'f' and '/' -> ' ': only the numbers are left
-        tok = _token_starts(np.frombuffer(blanked, np.uint8))   # every number; each line starts "f"
+        tok = token_starts(np.frombuffer(blanked, np.uint8))   # every number; each line starts "f"
         a = np.frombuffer(text, np.uint8)
         first_tok = np.searchsorted(tok, ls)
         counts = np.diff(first_tok, append=tok.size)
@@ -824,7 +825,7 @@ class _Chunk:
         n_vt, n_vn = int(vt.sum()), int(vn.sum())
         if n_slash != int(single.sum()) + 2 * int(dbl.sum()):
             # slashes not in front of a number: allowed only trailing a corner ("1/ 2/" or "1//")
-            sl = _positions(a, _SLASH)
+            sl = byte_positions(a, _SLASH)
             before = a[sl - 1]
             bad = (before <= _SP) | ((before == _SLASH) & (a[sl - 2] == _SLASH))
             if bad.any():
@@ -944,14 +945,14 @@ def first_unparsable(text: bytes, starts: np.ndarray, counts: np.ndarray, dtype:
     while hi - lo > 1:
         mid = (lo + hi) // 2
         n = int(counts[lo:mid].sum())
-        if n and _parsed(text[starts[lo]:ends[mid - 1]], dtype, n) is None:
+        if n and parse_numbers(text[starts[lo]:ends[mid - 1]], dtype, n) is None:
             hi = mid
         else:
             lo = mid
     return lo
 
 
-def _parsed(text: bytes, dtype: type, expected: int) -> np.ndarray | None:
+def parse_numbers(text: bytes, dtype: type, expected: int) -> np.ndarray | None:
     """``text`` as ``expected`` whitespace-separated numbers of ``dtype``, or None when it is not
     exactly that."""
     try:
@@ -973,7 +974,7 @@ def _parsed(text: bytes, dtype: type, expected: int) -> np.ndarray | None:
 _CHUNK = 1 << 20     # byte scans run in chunks: their temporaries stay in cache and get reused
 
 
-def _positions(a: np.ndarray, value: int) -> np.ndarray:
+def byte_positions(a: np.ndarray, value: int) -> np.ndarray:
     """Offsets of every byte equal to ``value``."""
     out, hit = [], np.empty(min(_CHUNK, a.size), bool)
     for c in range(0, a.size, _CHUNK):
@@ -984,7 +985,7 @@ def _positions(a: np.ndarray, value: int) -> np.ndarray:
     return np.concatenate(out) if out else np.zeros(0, np.int64)
 
 
-def _token_starts(a: np.ndarray) -> np.ndarray:
+def token_starts(a: np.ndarray) -> np.ndarray:
     """Offsets where a run of non-blank bytes (> 32) starts."""
     if a.size == 0:
         return np.zeros(0, np.int64)

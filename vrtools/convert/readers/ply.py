@@ -33,8 +33,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..mesh import MapChannel, MeshData, MeshError, read_input
-from .obj import _parsed, _positions, _token_starts, first_unparsable
+from ...vray.mesh import MapChannel, MeshError, read_input
+from ..mesh import MeshData
+from .obj import byte_positions, first_unparsable, parse_numbers, token_starts
 
 __all__ = ["PlyElement", "PlyFile", "PlyHeader", "PlyProperty", "load_ply", "read_ply", "read_ply_header"]
 
@@ -486,10 +487,10 @@ class _AsciiBody:
         if b"\r" in body:
             body = body.replace(b"\r", b" ")
         a = np.frombuffer(body, np.uint8)
-        nl = _positions(a, 10)
+        nl = byte_positions(a, 10)
         starts = np.zeros(nl.size, np.int64)
         starts[1:] = nl[:-1] + 1
-        tok = _token_starts(a)
+        tok = token_starts(a)
         first_tok = np.searchsorted(tok, starts)
         ntok = np.diff(first_tok, append=tok.size)
         keep = np.flatnonzero(ntok > 0)              # skip blank lines
@@ -523,7 +524,7 @@ class _AsciiBody:
         text = self.body[lo:hi]
         is_int = all(p.type[0] != "f" for p in el.properties)
         dtype = np.int64 if is_int else np.float64
-        vals = _parsed(text, dtype, int(ntok.sum()))
+        vals = parse_numbers(text, dtype, int(ntok.sum()))
         if vals is None:
             self.bad_number(el, row, starts - lo, ntok, text, dtype)
         base = first_tok - first_tok[0]              # each record's first number in vals

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..mesh import MeshError
+from ...vray.mesh import MeshError
 
 
 def check_range(idx: np.ndarray, count: int, who: str, what: str, where: str) -> None:

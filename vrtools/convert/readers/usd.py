@@ -32,7 +32,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from ..mesh import MapChannel, MeshData, MeshError
+from ...vray.mesh import MapChannel, MeshError
+from ..mesh import MeshData
 from ..merge import bake_transform, reverse_winding
 from .topology import CornerTopology, check_range
 

@@ -1,5 +1,6 @@
 """Shared by the camera and stereo rules (VR401-VR411): which cameras render, numbers out of
-animated values, the stereo set-up and the image size. Nothing here decodes a payload."""
+(possibly animated: ``vrtools.parse.values``) values, the stereo set-up and the image size. Nothing
+here decodes a payload."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ...parse.scene import Plugin
-from ...parse.values import Interpolated
+from ...parse.values import first_key
 from ..context import LintContext
 
 TWO_PI = 2.0 * math.pi
@@ -30,17 +31,6 @@ def number(value: Any) -> float | None:
     return None
 
 
-def keys(value: Any) -> list[tuple[float | None, Any]]:
-    """(time, value) of each key of an animated value, or [(None, value)] for a plain one."""
-    if isinstance(value, Interpolated):
-        return [(float(t), v) for t, v in value.keys]
-    return [(None, value)]
-
-
-def first(value: Any) -> Any:
-    return value.first() if isinstance(value, Interpolated) else value
-
-
 def at_time(t: float | None) -> str:
     """' at time 3' for a key of an animated value, '' for a plain value."""
     return "" if t is None else f" at time {fmt(t)}"
@@ -53,13 +43,13 @@ def fmt(x: float) -> str:
 
 def flag(ctx: LintContext, plugin: Plugin, param: str) -> int:
     """An integer switch (BOOL/ENUM) as the file (or else the schema) says; 0 when unreadable."""
-    x = number(first(ctx.value(plugin, param)))
+    x = number(first_key(ctx.value(plugin, param)))
     return int(x) if x is not None else 0
 
 
 def affects_settings(ctx: LintContext, plugin: Plugin) -> bool:
     """False for the extra cameras exported with ``dont_affect_settings=1`` (guide 6.11)."""
-    return number(first(ctx.stored(plugin, "dont_affect_settings", 0))) != 1
+    return number(first_key(ctx.stored(plugin, "dont_affect_settings", 0))) != 1
 
 
 def render_views(ctx: LintContext) -> list[Plugin]:
@@ -119,8 +109,8 @@ def image_size(ctx: LintContext) -> tuple[Plugin, int, int] | None:
     out = ctx.first("SettingsOutput")
     if out is None:
         return None
-    w, h = number(first(ctx.value(out, "img_width"))), number(first(ctx.value(out, "img_height")))
-    aspect = number(first(ctx.value(out, "img_pixelAspect")))
+    w, h = number(first_key(ctx.value(out, "img_width"))), number(first_key(ctx.value(out, "img_height")))
+    aspect = number(first_key(ctx.value(out, "img_pixelAspect")))
     if w is None or h is None or w <= 0 or h <= 0 or aspect is None or abs(aspect - 1.0) > 1e-6:
         return None
     cam = main_settings_camera(ctx)
@@ -131,17 +121,17 @@ def image_size(ctx: LintContext) -> tuple[Plugin, int, int] | None:
 
 def fov_of(ctx: LintContext, cam: Plugin) -> float | None:
     """The horizontal fov a SettingsCamera renders with (RenderView's when it says -1)."""
-    fov = number(first(ctx.value(cam, "fov")))
+    fov = number(first_key(ctx.value(cam, "fov")))
     if fov is not None and abs(fov + 1.0) < 1e-6:
         view = main_view(ctx)
-        fov = number(first(ctx.value(view, "fov"))) if view is not None else None
+        fov = number(first_key(ctx.value(view, "fov"))) if view is not None else None
     return fov
 
 
 def is_full_panorama(ctx: LintContext, cam: Plugin) -> bool:
     """A spherical panorama of the whole sphere: fov 2*pi by height 180 degrees (a 2:1 image)."""
     fov = fov_of(ctx, cam)
-    height = number(first(ctx.value(cam, "height")))
+    height = number(first_key(ctx.value(cam, "height")))
     return (fov is not None and abs(fov - TWO_PI) <= ANGLE_TOL
             and height is not None and abs(height - 180.0) <= 1e-3)
 

@@ -6,17 +6,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from ...parse.values import Interpolated
-
-
-def plain(value: Any) -> Any:
-    """The value, or the first key's value of an ``interpolate``."""
-    return value.first() if isinstance(value, Interpolated) else value
+from ...parse.values import first_key
 
 
 def number(value: Any) -> float | None:
     """A plain number (bools count as 0/1), else None."""
-    v = plain(value)
+    v = first_key(value)
     if isinstance(v, bool):
         return float(v)
     return float(v) if isinstance(v, (int, float)) else None
@@ -24,5 +19,5 @@ def number(value: Any) -> float | None:
 
 def text(value: Any) -> str | None:
     """A plain string, else None."""
-    v = plain(value)
+    v = first_key(value)
     return str(v) if isinstance(v, str) else None

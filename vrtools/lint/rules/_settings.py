@@ -10,17 +10,10 @@ import numpy as np
 
 from ...diagnostics import SourceLoc
 from ...parse.scene import Plugin
-from ...parse.values import AColor, Color, Interpolated, OutputRef, PluginRef, Vector
+from ...parse.values import AColor, Color, Interpolated, OutputRef, PluginRef, Vector, first_key, key_values
 from ...parse.writer import format_value
 from ...schema import overlay
 from ..context import LintContext
-
-
-def keys(value: Any) -> list[Any]:
-    """Every value a parameter takes: the keys of an ``interpolate(...)``, else the value itself."""
-    if isinstance(value, Interpolated):
-        return [v for _, v in value.keys]
-    return [value]
 
 
 def number(value: Any) -> float | None:
@@ -34,12 +27,12 @@ def number(value: Any) -> float | None:
 
 def numbers(value: Any) -> list[float]:
     """The numeric keys of a (possibly animated) value; non-numeric keys are left out."""
-    return [n for n in (number(v) for v in keys(value)) if n is not None]
+    return [n for n in (number(v) for v in key_values(value)) if n is not None]
 
 
 def is_ref(value: Any) -> bool:
     """A reference to another plugin (a texture, ...), possibly animated."""
-    return any(isinstance(v, (PluginRef, OutputRef)) for v in keys(value))
+    return any(isinstance(v, (PluginRef, OutputRef)) for v in key_values(value))
 
 
 def rgb(value: Any) -> tuple[float, float, float] | None:
@@ -106,7 +99,7 @@ def scene_up(ctx: LintContext) -> tuple[tuple[float, float, float] | None, Plugi
     if raw is None:
         spec = ctx.spec("SettingsUnitsInfo")
         raw = spec.params["scene_upDir"].default if spec is not None else Vector(0, 0, 1)
-    return vector(keys(raw)[0]), units
+    return vector(first_key(raw)), units
 
 
 def what(plugin: Plugin) -> str:

@@ -19,7 +19,7 @@ from typing import Iterator
 from ...diagnostics import Severity
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._settings import keys
+from ...parse.values import key_values as keys
 
 WANTED = "MtlSingleBRDF"
 

@@ -29,7 +29,8 @@ from ...parse.values import values_equal
 from ...schema import spec as schema_spec
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._settings import is_ref, keys, numbers, settings, show, shown, what
+from ...parse.values import key_values as keys
+from ._settings import is_ref, numbers, settings, show, shown, what
 
 PLUGIN, PARAM = "SettingsDMCSampler", "use_local_subdivs"
 NOT_SAMPLING = frozenset({"photonSubdivs", "causticSubdivs", "flake_bin_subdivs", "tex_subdivs"})

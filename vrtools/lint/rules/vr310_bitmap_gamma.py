@@ -30,13 +30,16 @@ from typing import Iterator
 from ...diagnostics import Severity
 from ...parse.decode import references
 from ...parse.scene import Plugin
+from ...parse.values import first_key
+from ...vray.bitmap import GAMMA, MODES, SRGB, decoding, transfer_parameter
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._settings import is_ref, keys, number, numbers
+from ._settings import is_ref, number, numbers
 
 EIGHT_BIT = (".png", ".jpg", ".jpeg", ".jpe", ".tga", ".bmp", ".gif")
-SRGB = 2
-DECODED = {"color_space": {2}, "transfer_function": {2, 3}}
+#: parameter -> its modes that decode an 8-bit (integer) image as sRGB (transfer_function's auto too)
+DECODED = {param: {m for m in modes if decoding(param, m, is_float=False) == SRGB}
+           for param, modes in MODES.items()}
 INVERSE_GAMMA, GAMMA_TOLERANCE = 1 / 2.2, 0.01
 DATA_TYPES = frozenset({"FLOAT", "FLOAT_TEXTURE", "INT", "INT_TEXTURE", "BOOL", "VECTOR", "VECTOR_TEXTURE"})
 DATA_WORDS = ("bump", "normal", "displace")
@@ -87,28 +90,24 @@ def colour_use(ctx: LintContext, graph: dict[str, list[Edge]], name: str, seen: 
 
 def _state(ctx: LintContext, p: Plugin) -> tuple[str, str, list[str]] | None:
     """(parameter to fix, where to report, description) when the bitmap is not decoded; else None."""
-    for param in ("transfer_function", "color_space"):
-        if param in p:
-            break
-    else:
-        param = "color_space"
+    param = transfer_parameter(p)
     values = numbers(ctx.value(p, param))
     if not values or is_ref(ctx.value(p, param)):
         return None
     if all(v in DECODED[param] for v in values):
         return None
     gammas = numbers(ctx.value(p, "gamma"))
-    if all(v == 1 for v in values) and gammas and all(abs(g - INVERSE_GAMMA) <= GAMMA_TOLERANCE for g in gammas):
+    if all(v == GAMMA for v in values) and gammas and all(abs(g - INVERSE_GAMMA) <= GAMMA_TOLERANCE for g in gammas):
         return None
 
     def part(name: str) -> str:
         v = ctx.value(p, name)
-        shown = f"{number(keys(v)[0]):g}" if number(keys(v)[0]) is not None else str(v)
+        shown = f"{number(first_key(v)):g}" if number(first_key(v)) is not None else str(v)
         return f"{name} {shown}" + ("" if name in p else " (default)")
 
     described = [part(param)]
     where = param if param in p else None
-    if any(v == 1 for v in values):
+    if any(v == GAMMA for v in values):
         described.append(part("gamma"))
         if where is None and "gamma" in p:
             where = "gamma"

@@ -20,8 +20,8 @@ from typing import Iterator
 from ...diagnostics import Severity
 from ..context import LintContext
 from ..rule import Finding, rule
-from ...parse.values import OutputRef, PluginRef
-from ._plain import number, plain
+from ...parse.values import OutputRef, PluginRef, first_key
+from ._plain import number
 
 PAIRS = {"LightRectangle": ("rect_tex", "use_rect_tex"), "LightDome": ("dome_tex", "use_dome_tex")}
 
@@ -30,7 +30,7 @@ PAIRS = {"LightRectangle": ("rect_tex", "use_rect_tex"), "LightDome": ("dome_tex
 def check(ctx: LintContext) -> Iterator[Finding]:
     for type_name, (tex, use) in PAIRS.items():
         for p in ctx.plugins(type_name):
-            if isinstance(plain(ctx.stored(p, tex)), (PluginRef, OutputRef)) and number(ctx.value(p, use)) == 0:
+            if isinstance(first_key(ctx.stored(p, tex)), (PluginRef, OutputRef)) and number(ctx.value(p, use)) == 0:
                 yield ctx.finding(f"'{p.label}.{tex}' is set but '{use}' is 0, so the light ignores the texture "
                                   f"and emits its plain colour; expected {use}=1", p, use,
                                   fix=ctx.set_fix(p, use, 1, safe=False))

@@ -18,16 +18,17 @@ from __future__ import annotations
 from typing import Iterator
 
 from ...diagnostics import Severity
+from ...parse.values import first_key
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._camera import first, flag, fmt, number, render_views
+from ._camera import flag, fmt, number, render_views
 
 
 def eye_distance(ctx: LintContext) -> float:
     """The option (centimetres) in scene units, when the file says what a scene unit is."""
     cm = float(ctx.options.get("eye_distance", 6.5))
     units = ctx.first("SettingsUnitsInfo")
-    scale = number(first(ctx.stored(units, "meters_scale"))) if units is not None else None
+    scale = number(first_key(ctx.stored(units, "meters_scale"))) if units is not None else None
     if scale is None or scale <= 0:
         return cm
     return float(f"{cm * 0.01 / scale:.6g}")
@@ -41,7 +42,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
         on = flag(ctx, view, "stereo_on")
         if on == 0:
             continue
-        distance = number(first(ctx.value(view, "stereo_eye_distance")))
+        distance = number(first_key(ctx.value(view, "stereo_eye_distance")))
         if distance is None or abs(distance - 1.0) > 1e-6:
             continue
         how = "is 1" if ctx.is_set(view, "stereo_eye_distance") else "is not set (default 1)"

@@ -26,11 +26,10 @@ from typing import Iterator
 
 from ...diagnostics import Severity
 from ...parse.scene import Plugin
-from ...parse.values import Interpolated
+from ...parse.values import Interpolated, keyframes
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._camera import (ANGLE_TOL, PERSPECTIVE_TYPES, TWO_PI, at_time, camera_type, flag, fmt, keys,
-                      number)
+from ._camera import (ANGLE_TOL, PERSPECTIVE_TYPES, TWO_PI, at_time, camera_type, flag, fmt, number)
 
 
 def _cameras(ctx: LintContext) -> Iterator[tuple[Plugin, int]]:
@@ -58,7 +57,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
     for plugin, kind in _cameras(ctx):
         value = ctx.value(plugin, "fov")
         animated = isinstance(value, Interpolated)
-        for t, v in keys(value):
+        for t, v in keyframes(value):
             x = number(v)
             if x is None:
                 continue

@@ -20,10 +20,10 @@ from typing import Iterator
 import numpy as np
 
 from ...diagnostics import Severity
-from ...parse.values import Transform
+from ...parse.values import Transform, keyframes
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._camera import at_time, fmt, keys
+from ._camera import at_time, fmt
 
 TOL = 1e-3
 
@@ -52,7 +52,7 @@ def problem(t: Transform) -> str | None:
       "a RenderView transform with scale, shear or a reflection")
 def check(ctx: LintContext) -> Iterator[Finding]:
     for view in ctx.plugins("RenderView"):
-        for t, value in keys(ctx.value(view, "transform")):
+        for t, value in keyframes(ctx.value(view, "transform")):
             if not isinstance(value, Transform):
                 continue
             why = problem(value)

@@ -27,10 +27,11 @@ import numpy as np
 
 from ...diagnostics import Severity
 from ...parse.errors import VrsceneError
-from ...parse.values import PluginRef, Transform
+from ...parse.values import PluginRef, Transform, first_key
+from ...vray.mesh import vectors
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._camera import PERSPECTIVE_TYPES, camera_type, first, flag, render_views
+from ._camera import PERSPECTIVE_TYPES, camera_type, flag, render_views
 
 #: The 8 corners of a box as a selector between its low (0) and high (1) corner per axis.
 _CORNERS = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=bool)
@@ -55,16 +56,16 @@ def node_boxes(ctx: LintContext) -> tuple[list[str], np.ndarray, np.ndarray]:
     for node in ctx.plugins("Node"):
         if flag(ctx, node, "visible") == 0:
             continue
-        ref = first(ctx.stored(node, "geometry"))
+        ref = first_key(ctx.stored(node, "geometry"))
         geom = ctx.scene.get(ref.name) if isinstance(ref, PluginRef) else None
         if geom is None or geom.type != "GeomStaticMesh":
             continue
         try:
-            verts = first(ctx.stored(geom, "vertices"))
-            tr = first(ctx.value(node, "transform"))
+            verts = vectors(first_key(ctx.stored(geom, "vertices")))
+            tr = first_key(ctx.value(node, "transform"))
         except VrsceneError:        # a bad payload is VR003's finding
             continue
-        if not isinstance(verts, np.ndarray) or verts.ndim != 2 or verts.shape[1] != 3 or not len(verts):
+        if verts is None or not len(verts):
             continue
         if not isinstance(tr, Transform):      # a wrong type is VR103's finding
             continue
@@ -96,7 +97,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
     corners = np.where(_CORNERS[None, :, :], hi[:, None, :], lo[:, None, :])      # (N, 8, 3)
     wide = camera_type(ctx) not in PERSPECTIVE_TYPES
     for view in views:
-        tr = first(ctx.value(view, "transform"))
+        tr = first_key(ctx.value(view, "transform"))
         if not isinstance(tr, Transform):
             continue
         m = np.asarray(tr.matrix.array, dtype=np.float64)

@@ -26,10 +26,10 @@ from typing import Iterator
 
 from ...diagnostics import Severity
 from ...parse.scene import Plugin
-from ...parse.values import Interpolated
+from ...parse.values import Interpolated, keyframes
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._camera import (ANGLE_TOL, CUBE_6X1, SPHERICAL_PANORAMA, TWO_PI, at_time, flag, fmt, image_size, keys,
+from ._camera import (ANGLE_TOL, CUBE_6X1, SPHERICAL_PANORAMA, TWO_PI, at_time, flag, fmt, image_size,
                       main_settings_camera, number, physical_cameras, ratio_text, render_views, same_ratio,
                       stereo)
 
@@ -37,7 +37,7 @@ from ._camera import (ANGLE_TOL, CUBE_6X1, SPHERICAL_PANORAMA, TWO_PI, at_time, 
 def _mismatch(ctx: LintContext, plugin: Plugin, param: str, want: float, tol: float,
               allow_minus_one: bool = False) -> tuple[float, float | None] | None:
     """(value, time) of the first key of ``param`` that is not ``want``, or None."""
-    for t, v in keys(ctx.value(plugin, param)):
+    for t, v in keyframes(ctx.value(plugin, param)):
         x = number(v)
         if x is None or (allow_minus_one and abs(x + 1.0) < 1e-6):
             continue

@@ -16,9 +16,10 @@ import math
 from typing import Iterator
 
 from ...diagnostics import Severity
+from ...parse.values import first_key
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._camera import flag, fmt, main_view, number, first
+from ._camera import flag, fmt, main_view, number
 
 
 @rule("VR411", "specify-fov-without-fov", Severity.WARNING,
@@ -27,12 +28,12 @@ def check(ctx: LintContext) -> Iterator[Finding]:
     for cam in ctx.plugins("CameraPhysical"):
         if flag(ctx, cam, "specify_fov") == 0 or ctx.is_set(cam, "fov"):
             continue
-        default = number(first(ctx.value(cam, "fov")))
+        default = number(first_key(ctx.value(cam, "fov")))
         used = f" ({fmt(default)}, {fmt(math.degrees(default))} degrees)" if default is not None else ""
         view = main_view(ctx)
         theirs = ""
         if view is not None:
-            fov = number(first(ctx.value(view, "fov")))
+            fov = number(first_key(ctx.value(view, "fov")))
             if fov is not None:
                 theirs = f" instead of the 'RenderView' fov {fmt(fov)}"
         yield ctx.finding(f"'CameraPhysical.specify_fov' is 1 but 'fov' is not set: V-Ray uses the default "

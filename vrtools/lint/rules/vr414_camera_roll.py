@@ -21,10 +21,10 @@ from typing import Iterator
 import numpy as np
 
 from ...diagnostics import Severity
-from ...parse.values import Transform, Vector
+from ...parse.values import Transform, Vector, first_key
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._plain import number, plain
+from ._plain import number
 
 MAX_ROLL_DEG = 45.0
 ALONG_UP = 0.95          # |cos| between view and up axis above which roll is not checked
@@ -32,7 +32,7 @@ ALONG_UP = 0.95          # |cos| between view and up axis above which roll is no
 
 def _scene_up(ctx: LintContext) -> np.ndarray:
     for p in ctx.plugins("SettingsUnitsInfo"):
-        v = plain(ctx.stored(p, "scene_upDir"))
+        v = first_key(ctx.stored(p, "scene_upDir"))
         if isinstance(v, Vector):
             return np.asarray(tuple(v), dtype=np.float64)
     return np.array([0.0, 0.0, 1.0])
@@ -47,7 +47,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
     for view in ctx.plugins("RenderView"):
         if number(ctx.value(view, "dont_affect_settings")) == 1:
             continue
-        t = plain(ctx.stored(view, "transform"))
+        t = first_key(ctx.stored(view, "transform"))
         if not isinstance(t, Transform):
             continue
         cols = np.asarray([tuple(c) for c in t.matrix.columns], dtype=np.float64)

@@ -18,7 +18,7 @@ from typing import Iterator
 from ...diagnostics import Severity
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._geometry import meshes, plural, samples
+from ._geometry import at_frame, meshes, plural, samples
 
 
 @rule("VR501", "faces-not-triangles", Severity.ERROR, "a mesh's face list is not a whole number of triangles",
@@ -30,7 +30,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
             if faces is None or len(faces) % 3 == 0:
                 continue
             n = len(faces)
-            yield ctx.finding(f"'faces' has {plural(n, 'index', 'indices')}{m.at}, not a multiple of 3: "
+            yield ctx.finding(f"'faces' has {plural(n, 'index', 'indices')}{at_frame(m)}, not a multiple of 3: "
                               f"every 3 indices make one triangle ({plural(n % 3, 'index', 'indices')} "
                               "left over)", plugin, "faces")
             break

@@ -23,7 +23,7 @@ import numpy as np
 from ...diagnostics import Severity
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._geometry import meshes, plural, samples, valid_range
+from ._geometry import at_frame, channel_label, meshes, plural, samples, valid_range
 
 PARAMS = ("vertices", "faces", "normals", "faceNormals", "map_channels")
 
@@ -58,7 +58,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
                 hit = _first_bad(faces, size)
                 if hit:
                     reported.add("faces")
-                    yield ctx.finding(_message("'faces'", *hit, len(faces), "'vertices'", size, "entry", m.at),
+                    yield ctx.finding(_message("'faces'", *hit, len(faces), "'vertices'", size, "entry", at_frame(m)),
                                       plugin, "faces")
             face_normals, normals = m.ints("faceNormals"), m.vectors("normals")
             if face_normals is not None and normals is not None and "faceNormals" not in reported:
@@ -66,14 +66,14 @@ def check(ctx: LintContext) -> Iterator[Finding]:
                 if hit:
                     reported.add("faceNormals")
                     yield ctx.finding(_message("'faceNormals'", *hit, len(face_normals), "'normals'",
-                                               len(normals), "entry", m.at), plugin, "faceNormals")
+                                               len(normals), "entry", at_frame(m)), plugin, "faceNormals")
             for ch in m.channels():
                 key = f"map_channels {ch.index!r}"
                 if key in reported:
                     continue
-                hit = _first_bad(ch.faces, len(ch.uvw))
+                hit = _first_bad(ch.corners, len(ch.values))
                 if hit:
                     reported.add(key)
-                    yield ctx.finding(_message(f"{ch.label} faces", *hit, len(ch.faces), "the channel",
-                                               len(ch.uvw), "UVW entry", m.at),
+                    yield ctx.finding(_message(f"{channel_label(ch)} faces", *hit, len(ch.corners), "the channel",
+                                               len(ch.values), "UVW entry", at_frame(m)),
                                       plugin, "map_channels")

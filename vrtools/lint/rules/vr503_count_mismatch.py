@@ -28,7 +28,7 @@ from typing import Iterator
 from ...diagnostics import Severity
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._geometry import meshes, plural, samples
+from ._geometry import at_frame, channel_label, meshes, plural, samples
 
 PARAMS = ("vertices", "faces", "normals", "faceNormals", "face_mtlIDs", "edge_visibility", "velocities",
           "map_channels")
@@ -48,7 +48,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
             return True
 
         for m in samples(plugin, PARAMS):
-            faces, at = m.ints("faces"), m.at
+            faces, at = m.ints("faces"), at_frame(m)
             if faces is not None:
                 nf = len(faces)
                 face_normals = m.ints("faceNormals")
@@ -57,8 +57,9 @@ def check(ctx: LintContext) -> Iterator[Finding]:
                     yield ctx.finding(f"'faceNormals' has {plural(len(face_normals), *INDICES)}{at} but 'faces' "
                                       f"has {nf}: expected one normal index per face index", plugin, "faceNormals")
                 for ch in m.channels():
-                    if len(ch.faces) != nf and once(f"map_channels {ch.index!r}"):
-                        yield ctx.finding(f"{ch.label} has {plural(len(ch.faces), 'face index', 'face indices')}"
+                    if len(ch.corners) != nf and once(f"map_channels {ch.index!r}"):
+                        count = plural(len(ch.corners), "face index", "face indices")
+                        yield ctx.finding(f"{channel_label(ch)} has {count}"
                                           f"{at} but 'faces' has {nf}: expected one UVW index per face index",
                                           plugin, "map_channels")
                 if nf % 3 == 0:  # otherwise the triangle count is undefined (VR501)

@@ -23,7 +23,7 @@ import numpy as np
 from ...diagnostics import Severity
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._geometry import meshes, plural, samples
+from ._geometry import at_frame, channel_label, meshes, plural, samples
 
 PARAMS = ("vertices", "normals", "velocities", "map_channels")
 
@@ -44,7 +44,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
         for m in samples(plugin, PARAMS):
             lists = [(f"'{name}'", name, m.vectors(name), "entry", "entries")
                      for name in ("vertices", "normals", "velocities")]
-            lists += [(ch.label, "map_channels", ch.uvw, "UVW entry", "UVW entries") for ch in m.channels()]
+            lists += [(channel_label(ch), "map_channels", ch.values, "UVW entry", "UVW entries") for ch in m.channels()]
             for what, param, arr, one, many in lists:
                 if arr is None or what in reported:
                     continue
@@ -53,5 +53,5 @@ def check(ctx: LintContext) -> Iterator[Finding]:
                     reported.add(what)
                     count, first = hit
                     yield ctx.finding(f"{what} has {plural(count, 'non-finite ' + one, 'non-finite ' + many)}"
-                                      f"{m.at} (NaN or infinity), the first at index {first} of {len(arr)}",
+                                      f"{at_frame(m)} (NaN or infinity), the first at index {first} of {len(arr)}",
                                       plugin, param)

@@ -26,7 +26,7 @@ import numpy as np
 from ...diagnostics import Severity
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._geometry import meshes, plural, samples
+from ._geometry import at_frame, meshes, plural, samples
 
 PARAMS = ("vertices", "faces")
 CHUNK = 1 << 20  # triangles per vectorised step: bounds temporary memory to ~100 MB
@@ -76,7 +76,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
                 continue
             a, b, c = (int(i) for i in faces[3 * first:3 * first + 3])
             verb = "has" if count == 1 else "have"
-            yield ctx.finding(f"{count} of {plural(total, 'triangle')}{m.at} {verb} zero area (a repeated "
+            yield ctx.finding(f"{count} of {plural(total, 'triangle')}{at_frame(m)} {verb} zero area (a repeated "
                               f"vertex or collinear points), the first is triangle {first} (vertices {a}, {b}, {c})",
                               plugin, "faces")
             break

@@ -19,7 +19,8 @@ from typing import Iterator
 from ...diagnostics import Severity
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._settings import is_ref, keys, numbers, recommendation, rgb, show, shown
+from ...parse.values import key_values as keys
+from ._settings import is_ref, numbers, recommendation, rgb, show, shown
 
 PLUGIN = "BRDFVRayMtl"
 

@@ -33,7 +33,8 @@ from ...diagnostics import Severity
 from ...parse.scene import Plugin
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._settings import is_ref, keys, numbers, rgb, shown
+from ._settings import is_ref, numbers, rgb, shown
+from ...parse.values import key_values as keys
 
 
 def passed(ctx: LintContext, p: Plugin) -> np.ndarray:

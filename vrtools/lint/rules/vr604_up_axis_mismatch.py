@@ -31,7 +31,8 @@ from ...diagnostics import Severity
 from ...parse.values import Vector
 from ..context import LintContext
 from ..rule import Finding, rule
-from ._settings import keys, numbers, scene_up, show, vector, what
+from ...parse.values import key_values as keys
+from ._settings import numbers, scene_up, show, vector, what
 
 COS_TOLERANCE = 0.999  # about 2.5 degrees
 

@@ -1,6 +1,6 @@
-"""The .vrmesh reader and writer: the ply2vrmesh corpus files read back as their sources, and
-what the writer produces reads back exactly, through the library reader and through an
-independent reader written from the format document (vrmesh_spec_reader)."""
+"""The .vrmesh reader and writer (vrtools.vray.vrmesh): the ply2vrmesh corpus files read back as
+their sources, and what the writer produces reads back exactly, through the library reader and
+through an independent reader written from the format document (vrmesh_spec_reader)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vrtools.convert.mesh import MapChannel, MeshError, TriMesh
-from vrtools.convert.vrmesh import (VrmeshNames, encode_vrmesh, parse_exporter_info, parse_vrmesh, read_vrmesh,
+from vrtools.vray.mesh import MapChannel, MeshError, TriMesh
+from vrtools.vray.vrmesh import (VrmeshNames, encode_vrmesh, parse_exporter_info, parse_vrmesh, read_vrmesh,
                                     write_vrmesh)
 
 from . import vrmesh_spec_reader as spec

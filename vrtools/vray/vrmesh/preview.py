@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mesh import MeshError
+from ..mesh import MeshError
 
 PREVIEW_TYPES = ("face_sampling", "edge_collapse")
 
