@@ -9,7 +9,7 @@ import pytest
 
 from vrtools import VrsceneError, assets, dumps
 from vrtools.assets import list_assets, load_scene, missing, parse_mapping, remap, remap_path, write_remapped
-from vrtools.lint import files as lint_files
+from vrtools.vray import files as vray_files
 
 WIN = "Z:\\proj"
 
@@ -17,7 +17,7 @@ WIN = "Z:\\proj"
 @pytest.fixture(autouse=True)
 def _linux_worker(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv("VRAY_ASSETS_PATH", raising=False)
-    monkeypatch.setattr(lint_files, "on_windows", lambda: False)
+    monkeypatch.setattr(vray_files, "on_windows", lambda: False)
 
 
 ROOT = """\
@@ -208,11 +208,11 @@ def test_remap_windows_to_posix_rewrites_exactly_those_strings(shot: Path) -> No
     lines = new.splitlines()
     assert lines[8] == f"  file='{proj}/tex/oak.png'; // single quotes, Windows path"   # quote style kept
     assert lines[14] == f'  file="{proj}/geo/tree.vrmesh";'
-    assert lines[17] == f'#include "{proj}/lib/lights.vrscene"'   # spliced after edited blocks
-    assert dumps(scene) != new   # the #include is not in the plugin edits: write with write_remapped
+    assert lines[17] == f'#include "{proj}/lib/lights.vrscene"'   # only the path, after edited blocks
+    assert dumps(scene) == new   # the #include's new path is an edit of the scene, like the parameters
 
-    # the edited parameters show in the scene right away; the include through the changes
-    after = {r.path: r for r in list_assets(scene, changes)}
+    # every edit shows in the scene right away
+    after = {r.path: r for r in list_assets(scene)}
     assert after[f"{proj}/tex/oak.png"].exists and after[f"{proj}/geo/tree.vrmesh"].exists
     assert after[f"{proj}/lib/lights.vrscene"].exists
 
@@ -264,12 +264,13 @@ def test_in_place_rewrites_included_files_and_is_atomic(shot: Path, monkeypatch:
         raise OSError("disk full")
     import vrtools._fsutil as fsutil
     monkeypatch.setattr(fsutil.os, "replace", no_rename)
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(VrsceneError, match="disk full") as err:
         write_remapped(scene, changes, in_place=True)
+    assert err.value.path == str(shot / "s.vrscene") and err.value.kind == "write"
     assert (shot / "s.vrscene").read_text() == ROOT                  # untouched
     assert sorted(p.name for p in shot.iterdir() if p.name.endswith(".tmp")) == []   # no temp left behind
     monkeypatch.undo()
-    monkeypatch.setattr(lint_files, "on_windows", lambda: False)
+    monkeypatch.setattr(vray_files, "on_windows", lambda: False)
 
     written = write_remapped(scene, changes, in_place=True)
     assert written == [str(shot / "s.vrscene"), str(shot / "sub" / "part.vrscene")]
@@ -326,11 +327,11 @@ def test_crlf_files_keep_their_line_endings(tmp_path: Path) -> None:
                                  b'}\r\n#include "/mnt/proj/c.vrscene"\r\n')
 
 
-def test_an_include_after_a_deleted_plugin_is_refused_not_guessed(tmp_path: Path) -> None:
+def test_an_include_after_a_deleted_plugin_is_remapped(tmp_path: Path) -> None:
     path = tmp_path / "s.vrscene"
     path.write_text('BitmapBuffer b {\n  file="x.png";\n}\n#include "Z:\\proj\\a.vrscene"\n')
     scene = load_scene(path)
     scene.remove("b")
-    changes = remap(scene, [(WIN, "/mnt/proj")])
-    with pytest.raises(ValueError, match="cannot remap this #include"):
-        assets.remapped_documents(scene, changes)
+    changes = remap(scene, [(WIN, "/mnt/proj")])   # once refused: the include's place was guessed
+    assert assets.remapped_documents(scene, changes) == {
+        str(path): (path.read_text(), '#include "/mnt/proj/a.vrscene"\n')}

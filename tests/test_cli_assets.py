@@ -43,3 +43,34 @@ def test_bad_map_is_a_usage_error(tmp_path: Path) -> None:
     scene.write_text(SCENE)
     code, _, err = run("remap", str(scene), "--map", "no-equals-sign")
     assert code == 2 and "=" in err
+
+
+def test_a_failed_in_place_write_is_an_input_error_naming_the_file(tmp_path: Path, monkeypatch) -> None:
+    import errno
+    import vrtools._fsutil as fsutil
+    scene = tmp_path / "s.vrscene"
+    scene.write_text(SCENE)
+    real = fsutil.os.replace
+
+    def replace(src: str, dst: str) -> None:
+        if src.endswith(".tmp"):
+            raise OSError(errno.EROFS, "Read-only file system")
+        real(src, dst)
+    monkeypatch.setattr(fsutil.os, "replace", replace)
+    code, _, err = run("remap", str(scene), "--map", "Z:\\proj=/mnt/proj", "--in-place")
+    assert code == 2 and err.strip() == f"{scene}: cannot write: Read-only file system"
+    assert scene.read_text() == SCENE and [p.name for p in tmp_path.iterdir()] == ["s.vrscene"]
+
+
+def test_info_lists_the_file_parameters(tmp_path: Path) -> None:
+    scene = tmp_path / "s.vrscene"
+    scene.write_text(SCENE + 'BitmapBuffer off {\n  file="off.png";\n  load_file=0;\n}\n')
+    r = CliRunner().invoke(main, ["info", "--json", str(scene)])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["assets"] == [
+        {"plugin": "tex", "param": "file", "path": "Z:\\proj\\tex\\wood.png", "loc": f"{scene}:2:3"},
+        {"plugin": "proxy", "param": "file", "path": "mesh.vrmesh", "loc": f"{scene}:5:3"},
+        {"plugin": "off", "param": "file", "path": "off.png", "loc": f"{scene}:8:3"},   # listed, though not read
+    ]
+    text = CliRunner().invoke(main, ["info", str(scene)]).stdout
+    assert "  assets:\n    Z:\\proj\\tex\\wood.png  (tex.file)\n    mesh.vrmesh  (proxy.file)\n" in text

@@ -2,42 +2,30 @@
 
 :func:`list_assets` lists every file a scene names: the parameters the schema marks as files
 (``BitmapBuffer.file``, ``GeomMeshFile.file``, ``LightIES.ies_file``, ``VRayScene.filepath``, ...)
-that V-Ray reads with the plugin's current settings, and every ``#include`` line. Paths resolve as
-the linter's VR205 missing-file rule resolves them (its helpers are reused, not copied): relative to
-the scene's folder and the including file's folder, ``${VAR}`` expanded, ``VRAY_ASSETS_PATH``
-searched, tile and frame patterns (``<UDIM>``, ``<UVTILE>``, ``####``, ``%04d``, ``<frameNum>``,
-``frame_sequence=1``) globbed. ``#include`` lines are taken as the loader resolved them (relative
-to the including file).
+that V-Ray reads with the plugin's current settings, and every ``#include`` line. The references
+and where their files are come from :mod:`vrtools.vray.files` (shared with the linter's VR205
+missing-file and VR206 windows-path rules): relative to the scene's folder and the including
+file's folder, ``${VAR}`` expanded, ``VRAY_ASSETS_PATH`` searched, tile and frame patterns
+(``<UDIM>``, ``<UVTILE>``, ``####``, ``%04d``, ``<frameNum>``, ``frame_sequence=1``) globbed.
+``#include`` lines are taken as the loader resolved them (relative to the including file).
 
 :func:`remap` rewrites path prefixes (``Z:\\proj`` -> ``/mnt/proj`` and back) in every file
-parameter through the lossless writer: only the edited parameters are re-emitted, each string keeps
-its quote style. ``#include`` paths cannot be edited through the plugin API: their new paths are
-returned as :class:`Change` objects and spliced into the document text by
-:func:`remapped_documents` / :func:`write_remapped` (see there).
+parameter and ``#include`` line through parse's edit API: only the edited parameters and include
+lines are re-emitted, each string keeps its quote style. :func:`write_remapped` writes the changed
+files as one transaction (``Scene.write``).
 """
 
 from __future__ import annotations
 
-import glob
 import os
 import re
 from dataclasses import asdict, dataclass, field
 from typing import Any, Iterable, Sequence
 
-from ._fsutil import atomic_write_text
-from .parse import VrsceneError, load
-from .parse.decode import Decoder
-from .parse.scene import IncludeInfo, ParamEntry, Plugin, Scene
-from .parse.syntax import Block, Document
-from .parse.values import Interpolated, String
-from .parse.writer import emit_block, emit_document, format_param
-from .schema import spec as schema_spec
+from .parse import IncludeInfo, Interpolated, Scene, String, VrsceneError, load
+from .vray import files as vray_files
+from .vray.files import INCLUDE, FileRef, Location
 
-# V-Ray-like resolution lives in one place, vrtools.lint.files, shared with VR205 and VR206.
-from .lint import files as _files
-from .lint.context import LintContext
-
-INCLUDE = "#include"
 _DRIVE_ONLY = re.compile(r"^[A-Za-z]:$")
 
 
@@ -45,7 +33,7 @@ _DRIVE_ONLY = re.compile(r"^[A-Za-z]:$")
 
 @dataclass
 class AssetRef:
-    """One file reference: what names it, where, and whether the file is there."""
+    """One line of the asset report: a file reference, where it is, and whether the file is there."""
 
     plugin: str               #: plugin name, or "#include"
     param: str | None         #: the file parameter (None for an #include)
@@ -61,6 +49,11 @@ class AssetRef:
                               #: or the loader's reason for an #include ("unreadable", ...)
     looked: list[str] = field(default_factory=list)   #: the places looked at
     matches: list[str] = field(default_factory=list)  #: the files a pattern matched, sorted
+
+    @classmethod
+    def of(cls, ref: FileRef, where: Location) -> "AssetRef":
+        return cls(ref.label, ref.param, ref.path, where.resolved, where.exists, ref.kind, str(ref.loc),
+                   ref.pattern, ref.windows_path, where.reason, list(where.looked), list(where.matches))
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -95,101 +88,17 @@ def load_scene(path: str | os.PathLike[str]) -> Scene:
 def list_assets(scene: Scene, changes: Sequence["Change"] = ()) -> list[AssetRef]:
     """Every file the scene references, in file order.
 
-    File parameters V-Ray does not read with the current settings (VR205's list: ``load_file=0``,
-    irradiance map ``file`` unless ``mode`` is "From file", ...) and empty strings are left out.
-    ``changes`` from :func:`remap` are taken into account for ``#include`` lines (parameter edits
-    are in the scene already); the files such a remapped include names are not read.
+    File parameters V-Ray does not read with the current settings (``load_file=0``, irradiance
+    map ``file`` unless ``mode`` is "From file", ...) and empty strings are left out. Edits (those
+    of :func:`remap` among them) are in the scene: an ``#include`` whose path was changed is
+    resolved as written now (the file it names is not read). ``changes`` is accepted for
+    compatibility and not needed.
     """
-    ctx = LintContext(scene)
-    order = {id(doc): i for i, doc in enumerate(scene.documents)}
-    rows: list[tuple[int, int, AssetRef]] = []
-    for fv in _files.file_values(ctx):
-        sequence = fv.plugin.type == "BitmapBuffer" and bool(fv.plugin.get("frame_sequence"))
-        doc, offset, loc = _string_position(fv.plugin, fv.param, fv.path)
-        ref = _resolve(fv.path, _files.search_bases(ctx, doc.path), sequence)
-        ref.plugin, ref.param, ref.kind, ref.location = fv.plugin.label, fv.param, f"{fv.plugin.type}.{fv.param}", loc
-        rows.append((order.get(id(doc), 0), offset, ref))
-    pending = {id(c.include): c.new for c in changes if c.include is not None}
-    for inc in scene.includes:
-        path = pending.get(id(inc), inc.node.path)
-        ref = _include_ref(inc, path, id(inc) in pending)
-        rows.append((order.get(id(inc.document), 0), inc.node.path_start, ref))
-    rows.sort(key=lambda r: (r[0], r[1]))
-    return [r for _, _, r in rows]
+    return [AssetRef.of(ref, vray_files.locate(ref, scene)) for ref in vray_files.file_refs(scene)]
 
 
 def missing(refs: Iterable[AssetRef]) -> list[AssetRef]:
     return [r for r in refs if not r.exists]
-
-
-def _resolve(path: str, bases: list[str], sequence: bool) -> AssetRef:
-    pattern = _files.pattern_of(path) is not None or sequence
-    ref = AssetRef("", None, path, None, False, "", "", pattern, _files.is_windows_path(path))
-    result = _files.resolve(path, bases, sequence)
-    if result is None:
-        ref.reason = "unset variable" if "${" in path else "no scene folder"
-        return ref
-    found, looked = result
-    ref.exists, ref.looked = found, list(looked)
-    if not found:
-        ref.reason = "missing"
-        return ref
-    last = looked[-1] if looked else None
-    if last is not None and pattern:
-        ref.matches = sorted(glob.glob(last))
-        ref.resolved = last if ref.matches else None
-    elif last is not None and os.path.exists(last):
-        ref.resolved = last
-    ref.looked = []
-    return ref
-
-
-def _include_ref(inc: IncludeInfo, path: str, remapped: bool) -> AssetRef:
-    loc = str(inc.document.loc(inc.node.path_start))
-    if remapped or inc.resolved is None:  # not loaded as written: resolve like a file parameter
-        base = os.path.dirname(os.path.abspath(inc.document.path)) if inc.document.path else None
-        ref = _resolve(path, [base] if base else [], False)
-        ref.pattern = False
-    else:
-        target = os.path.abspath(inc.resolved)
-        exists = os.path.isfile(target)
-        ref = AssetRef("", None, path, target if exists else None, exists, "", "",
-                       windows_path=_files.is_windows_path(path),
-                       reason="" if exists else (inc.reason or "missing"),
-                       looked=[] if exists else [target])
-    ref.plugin, ref.param, ref.kind, ref.location = INCLUDE, None, INCLUDE, loc
-    return ref
-
-
-def _find(e: ParamEntry, path: str) -> int | None:
-    """Offset of the quoted string ``path`` in the entry's source text (None once edited)."""
-    node = e.param.value
-    if node is None or e.param.new_text is not None:
-        return None
-    raw = e.document.text[node.start:node.end]
-    hits = [i for i in (raw.find(f'"{path}"'), raw.find(f"'{path}'")) if i >= 0]
-    return node.start + min(hits) if hits else None
-
-
-def _entry_position(e: ParamEntry, path: str) -> tuple[int, str]:
-    """(offset, "file:line:col") of ``path`` in the entry, else of its value or name."""
-    at = _find(e, path)
-    if at is not None:
-        return at, str(e.document.loc(at))
-    return (e.param.start if e.param.start >= 0 else 1 << 62), str(e.value_loc or e.loc or e.document.loc(0))
-
-
-def _string_position(plugin: Plugin, param: str, path: str) -> tuple[Document, int, str]:
-    """Where ``path`` is written: the last occurrence of the parameter holding it, else the last
-    occurrence, else the plugin."""
-    entries = plugin.entries(param)
-    for e in reversed(entries):
-        if _find(e, path) is not None:
-            return (e.document, *_entry_position(e, path))
-    if entries:
-        return (entries[-1].document, *_entry_position(entries[-1], path))
-    doc, block = plugin.blocks[0]
-    return doc, max(block.start, 0), str(plugin.loc)
 
 
 # ---- mappings -----------------------------------------------------------------------------------
@@ -211,7 +120,7 @@ def parse_mapping(spec: str) -> tuple[str, str]:
 
 
 def _windows_absolute(p: str) -> bool:
-    return _files.is_windows_path(p) or bool(_DRIVE_ONLY.match(p))
+    return vray_files.is_windows_path(p) or bool(_DRIVE_ONLY.match(p))
 
 
 def _windows_style(p: str) -> bool:
@@ -303,13 +212,6 @@ class Change:
         return f"{self.location}: {self.kind}: '{self.old}' -> '{self.new}'"
 
 
-def _entry_value(scene: Scene, e: ParamEntry) -> Any:
-    if e.param.is_decoded:
-        return e.param.decoded
-    assert e.param.value is not None
-    return Decoder(e.document, scene.max_payload_bytes).value(e.param.value)
-
-
 def _remap_value(value: Any, prepared: list[_Mapping]) -> tuple[Any, list[tuple[str, str]]]:
     """(new value or None, [(old, new)]) for a string or an interpolated string value."""
     if isinstance(value, str):
@@ -327,145 +229,91 @@ def _remap_value(value: Any, prepared: list[_Mapping]) -> tuple[Any, list[tuple[
     return None, []
 
 
-def _set_entry(plugin: Plugin, e: ParamEntry, value: Any) -> None:
-    """Rewrite one occurrence of a parameter repeated over several blocks (``plugin[p] = v``
-    would fold them into the first and delete the others). Mirrors ``Plugin.__setitem__``."""
-    e.param.new_text = format_param(e.param.name, value)
-    e.param.decoded, e.param.is_decoded = value, True
-    e.block.dirty = True
-    plugin._cache.pop(e.param.name, None)
-
-
 def remap(scene: Scene, mappings: Sequence[tuple[str, str]]) -> list[Change]:
     """Rewrite path prefixes in every file parameter and ``#include`` line; returns the changes.
 
-    Parameter edits go into the scene through the lossless writer (``vrtools.dump`` writes them).
-    ``#include`` changes are only returned: write with :func:`write_remapped` (or take the texts
-    from :func:`remapped_documents`), which splices them into the document text. Every file
-    parameter the schema knows is remapped, also those V-Ray does not read in the current settings.
-    ValueError for empty or contradictory mappings.
+    Every edit goes into the scene through parse's edit API: a parameter is rewritten where it is
+    (each occurrence of one repeated over several blocks in its own block), an ``#include`` line
+    gets its new path; write them with :func:`write_remapped` (or ``Scene.write``). Every file
+    parameter the schema knows is remapped, also those V-Ray does not read in the current
+    settings. ValueError for empty or contradictory mappings.
     """
     prepared = _prepare(mappings)
     order = {id(doc): i for i, doc in enumerate(scene.documents)}
     found: list[tuple[int, int, Change]] = []
     for plugin in scene.live_plugins():
-        ps = schema_spec(plugin.type)
-        if ps is None:
+        wanted = vray_files.file_params(plugin.type)
+        if not wanted:
             continue
         for name in plugin.names():
-            pspec = ps.params.get(name)
-            if pspec is None or not pspec.is_file:
+            if name not in wanted:
                 continue
             entries = plugin.entries(name)
             edits = []
             for e in entries:
-                if e.param.value is None and e.param.new_text is None:
-                    continue
+                if e.value_offset is None and not e.edited:
+                    continue   # no value to read (the recovering reader kept a broken one)
                 try:
-                    value = _entry_value(scene, e)
+                    value = scene.decode(e)
                 except VrsceneError:
                     continue  # an undecodable value: the linter's business
                 new, pairs = _remap_value(value, prepared)
                 if new is None:
                     continue
                 for old, newp in pairs:
-                    offset, where = _entry_position(e, old)
+                    offset, where = vray_files.string_position(e, old)
                     found.append((order.get(id(e.document), 0), offset,
-                                  Change(plugin.label, name, old, newp, f"{plugin.type}.{name}", where,
+                                  Change(plugin.label, name, old, newp, f"{plugin.type}.{name}", str(where),
                                          e.document.path)))
                 edits.append((e, new))
             if len(entries) == 1 and edits:
                 plugin[name] = edits[0][1]
             else:
                 for e, new in edits:
-                    _set_entry(plugin, e, new)
+                    plugin.set_entry(e, new)
     for inc in scene.includes:
-        new = _apply(inc.node.path, prepared)
-        if new is None or new == inc.node.path:
+        old_path = inc.path
+        new = _apply(old_path, prepared)
+        if new is None or new == old_path:
             continue
+        where = inc.path_loc
+        inc.set_path(new)
         found.append((order.get(id(inc.document), 0), inc.node.path_start,
-                      Change(INCLUDE, None, inc.node.path, new, INCLUDE,
-                             str(inc.document.loc(inc.node.path_start)), inc.document.path, inc)))
+                      Change(INCLUDE, None, old_path, new, INCLUDE, str(where), inc.document.path, inc)))
     found.sort(key=lambda f: (f[0], f[1]))
     return [c for _, _, c in found]
 
 
 # ---- writing ------------------------------------------------------------------------------------
 
-def _splice_includes(doc: Document, incs: list[Change]) -> str:
-    """``emit_document(doc)`` with the paths of the given ``#include`` lines replaced.
-
-    An include line is emitted verbatim, so its offset in the output is its offset in the source
-    shifted by what the edited blocks before it grew or shrank (``emit_block``). A deleted block
-    before it (which also eats a newline) is refused rather than guessed at.
-    """
-    text = emit_document(doc)
-    blocks = [item for item in doc.items if isinstance(item, Block)]
-    pieces: list[str] = []
-    pos = 0
-    for c in sorted(incs, key=lambda c: c.include.node.path_start):  # type: ignore[union-attr]
-        node = c.include.node  # type: ignore[union-attr]
-        delta = 0
-        for b in blocks:
-            if b.start >= node.start:
-                break
-            if b.deleted:
-                raise ValueError(f"{c.location}: cannot remap this #include: a plugin before it was "
-                                 f"deleted in the same file")
-            if b.dirty:
-                delta += len(emit_block(doc, b)) - (b.end - b.start)
-        at = node.path_start + delta
-        if text[at - 1:at] != '"' or text[at:at + len(c.old) + 1] != c.old + '"':
-            raise ValueError(f"{c.location}: cannot locate this #include in the edited text")
-        pieces.append(text[pos:at])
-        pieces.append(c.new)
-        pos = at + len(c.old)
-    pieces.append(text[pos:])
-    return "".join(pieces)
+def remapped_documents(scene: Scene, changes: Sequence[Change] = ()) -> dict[str, tuple[str, str]]:
+    """file -> (old text, new text) for every document whose text the scene's edits change
+    (``Scene.changed_documents``); ``changes`` is accepted for compatibility and not needed."""
+    return {c.path if c.path is not None else "<string>": (c.old, c.new) for c in scene.changed_documents()}
 
 
-def remapped_documents(scene: Scene, changes: Sequence[Change]) -> dict[str, tuple[str, str]]:
-    """file -> (old text, new text) for every document whose text changes: parameter edits from
-    the scene, ``#include`` changes spliced in."""
-    by_doc: dict[int, list[Change]] = {}
-    for c in changes:
-        if c.include is not None:
-            by_doc.setdefault(id(c.include.document), []).append(c)
-    out: dict[str, tuple[str, str]] = {}
-    for doc in scene.documents:
-        incs = by_doc.get(id(doc))
-        if not incs and not doc.modified:
-            continue
-        new = _splice_includes(doc, incs) if incs else emit_document(doc)
-        if new != doc.text:
-            out[doc.path if doc.path is not None else "<string>"] = (doc.text, new)
-    return out
-
-
-def write_remapped(scene: Scene, changes: Sequence[Change], output: str | os.PathLike[str] | None = None,
+def write_remapped(scene: Scene, changes: Sequence[Change] = (), output: str | os.PathLike[str] | None = None,
                    *, in_place: bool = False) -> list[str]:
-    """Write the remapped scene; returns the files written (the root's first when written).
+    """Write the remapped scene as one transaction (``Scene.write``); returns the files written
+    (the root's first when written).
 
-    ``in_place``: every changed document is rewritten at its own path (each atomically: a temporary
-    file beside it, then a rename; all texts are computed before the first write).
+    ``in_place``: every changed document is rewritten at its own path (all temporaries are written
+    beside their targets before the first rename; a failure leaves every file as it was).
     ``output``: the root document goes to ``output`` (always written); ValueError when an
     included file would change too, since writing it would edit the source scene's files.
+    VrsceneError, naming the file, when a write fails.
     """
     if (output is None) == (not in_place):
         raise ValueError("give either an output path or in_place=True")
-    texts = remapped_documents(scene, changes)
-    root = scene.root.path if scene.root.path is not None else "<string>"
+    changed = scene.changed_documents()
     if in_place:
-        if "<string>" in texts:
+        if any(c.path is None for c in changed):
             raise ValueError("the scene was read from text: give an output path")
-        order = sorted(texts, key=lambda p: p != root)
-        for path in order:
-            atomic_write_text(path, texts[path][1])
-        return order
+        return scene.write()
     assert output is not None
-    others = [p for p in texts if p != root]
+    others = [c.path or "<string>" for c in changed if c.document is not scene.root]
     if others:
         raise ValueError("paths in included files would change too (" + ", ".join(others)
                          + "): remap in place, or remap those files on their own")
-    atomic_write_text(output, texts[root][1] if root in texts else emit_document(scene.root))
+    scene.write({scene.root: output}, in_place=False)
     return [os.fspath(output)]

@@ -1,15 +1,18 @@
-"""A scene's summary for ``vrtool info``: what is in it, computed without decoding any payload."""
+"""A scene's summary for ``vrtool info``: what is in it, computed without decoding any payload.
+
+Which parameters name files is V-Ray knowledge parse does not have: the caller lists the scene's
+file references (``vrtools.vray.files``) and passes them in as rows.
+"""
 
 from __future__ import annotations
 
 import re
 from collections import Counter
 from dataclasses import asdict, dataclass, field
-from typing import Any, Collection
+from typing import Any, Iterable, Mapping
 
 from .decode import key_times
 from .scene import Scene
-from .values import String
 
 _HEADER_PATTERNS = [
     ("vray_version", re.compile(r"V-Ray core version is\s+([\d.]+)")),
@@ -19,12 +22,6 @@ _HEADER_PATTERNS = [
     ("host", re.compile(r"(V-Ray/Blender [\d.]+)")),
 ]
 _FRAME_COMMENT = re.compile(r"//\s*Frame at time\s+(-?[\d.]+)")
-@dataclass
-class AssetRef:
-    plugin: str
-    param: str
-    path: str
-    loc: str
 
 
 @dataclass
@@ -39,7 +36,7 @@ class SceneInfo:
     meshes: int
     vertices: int
     triangles: int
-    assets: list[AssetRef] = field(default_factory=list)
+    assets: list[dict[str, Any]] = field(default_factory=list)   #: rows the caller passed in
     frame_range: tuple[float, float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
@@ -62,17 +59,16 @@ def header_info(text: str) -> dict[str, str]:
     return found
 
 
-def scene_info(scene: Scene, file_params: Collection[tuple[str, str]] = ()) -> SceneInfo:
-    """Counts, header, includes, geometry totals (from payload headers), assets and frame range.
+def scene_info(scene: Scene, *, assets: Iterable[Mapping[str, Any]] = ()) -> SceneInfo:
+    """Counts, header, includes, geometry totals (from payload headers) and frame range.
 
-    ``file_params`` names the (plugin type, parameter) pairs that hold input files; the schema
-    knows them (``vrtools.schema.overlay.FILE_PARAMS``), parse does not.
+    ``assets`` are the scene's file references as rows (``{"plugin", "param", "path", "loc"}``),
+    listed by the caller: which parameters hold files is the schema's knowledge, not parse's.
     """
     plugins = scene.live_plugins()
     by_type = Counter(p.type for p in plugins)
     vertices = triangles = meshes = 0
     times: list[float] = []
-    assets: list[AssetRef] = []
     for p in plugins:
         if p.type in ("GeomStaticMesh", "GeomStaticSmoothedMesh") and "vertices" in p:
             meshes += 1
@@ -80,10 +76,6 @@ def scene_info(scene: Scene, file_params: Collection[tuple[str, str]] = ()) -> S
             triangles += (p.count("faces") or 0) // 3
         for e in p.entries():
             times.extend(key_times(e.document, e.param.value))
-            if (p.type, e.param.name) in file_params:
-                value = p.get(e.param.name)
-                if isinstance(value, String) and value:
-                    assets.append(AssetRef(p.label, e.param.name, str(value), str(e.loc)))
     for doc in scene.documents:
         times.extend(float(m.group(1)) for m in _FRAME_COMMENT.finditer(doc.text))
     includes = [{"path": i.node.path, "resolved": i.resolved, "loaded": i.loaded, "reason": i.reason,
@@ -92,5 +84,6 @@ def scene_info(scene: Scene, file_params: Collection[tuple[str, str]] = ()) -> S
         path=scene.root.path, files=[d.path or "<string>" for d in scene.documents],
         plugin_count=len(plugins), block_count=sum(len(p.blocks) for p in plugins),
         plugins_by_type=dict(sorted(by_type.items())), header=header_info(scene.root.text),
-        includes=includes, meshes=meshes, vertices=vertices, triangles=triangles, assets=assets,
+        includes=includes, meshes=meshes, vertices=vertices, triangles=triangles,
+        assets=[dict(a) for a in assets],
         frame_range=(min(times), max(times)) if times else None)

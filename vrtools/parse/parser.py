@@ -13,18 +13,17 @@ import re
 
 from . import codecs
 from .errors import VrsceneError
+from .names import IDENT as _IDENT
+from .names import IDENT_PATTERN, NAME_PATTERN, NUMBER_PATTERN
+from .names import NAME as _NAME
+from .names import NUMBER as _NUMBER
 from .syntax import (Block, Broken, Document, Include, Param, Trivia, VCall, VName, VNode,
                      VNumber, VString, VTextList, VTuple)
 
 _TRIVIA = re.compile(r"(?:[ \t\r\n\f\v\ufeff]+|//[^\n]*|/\*(?:[^*]|\*(?!/))*\*/)*")
-_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
-NAME_PATTERN = r"[A-Za-z0-9_@|:.\-$#\[\]<>!?&%~^+]+"
-_NAME = re.compile(NAME_PATTERN)
-_NUM_PATTERN = r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?"  # one way to match: no backtracking blow-up
-_NUMBER = re.compile(_NUM_PATTERN + r"(?![A-Za-z0-9_@|:.\-$#\[\]<>!?&%~^+])", re.ASCII)
+_NUM_PATTERN = NUMBER_PATTERN
 _INCLUDE = re.compile(r'#include[ \t]+"([^"\n]*)"')
-_BLOCK_HEADER = re.compile(
-    r"[A-Za-z_][A-Za-z0-9_]*(?:[ \t]+" + NAME_PATTERN + r")?[ \t\r\n]*\{")
+_BLOCK_HEADER = re.compile(IDENT_PATTERN + r"(?:[ \t]+" + NAME_PATTERN + r")?[ \t\r\n]*\{")
 _HEX_CALLS = frozenset({"ListIntHex", "ListFloatHex", "ListVectorHex", "ListColorHex", "TransformHex"})
 
 _N = _NUM_PATTERN

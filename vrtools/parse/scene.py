@@ -4,6 +4,12 @@ Repeated ``Type name`` blocks (per-frame animation) stay separate in the syntax 
 per parameter here: keyframes of ``interpolate`` values accumulate, a later plain value overrides.
 Values are decoded on first access and cached; edits go to the syntax tree so that writing
 re-emits only what changed.
+
+The edit API is the only way to change a scene's text: ``plugin[param] = value`` (a Python value,
+or a :class:`ParamEntry` whose text is copied as is), :meth:`Plugin.set_entry`, ``del
+plugin[param]``, :meth:`Scene.add`, :meth:`Scene.remove` and :meth:`IncludeInfo.set_path`.
+:meth:`Scene.changed_documents` says which files that changed, and :meth:`Scene.write` writes them
+as one transaction.
 """
 
 from __future__ import annotations
@@ -15,14 +21,16 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .. import _fsutil
 from ..diagnostics import SourceLoc
 from . import codecs
 from .decode import Decoder, element_count, references
 from .errors import VrsceneError
+from .names import PluginBase, check_include_path, check_reference_name, check_type_name
 from .parser import parse_document
-from .syntax import Block, Document, Include, Param
+from .syntax import Block, Document, Include, Param, VNode
 from .values import Interpolated
-from .writer import emit_document, format_param
+from .writer import emit_document, format_param, param_text, source_include_path
 
 _MISSING = object()
 _SCHEMA_DEFAULT = object()
@@ -64,8 +72,31 @@ class ParamEntry:
         node = self.param.value
         return self.document.text[node.start:node.end]  # type: ignore[union-attr]
 
+    @property
+    def name(self) -> str:
+        return self.param.name
 
-class Plugin:
+    @property
+    def edited(self) -> bool:
+        """Set or added through the edit API since the document was read."""
+        return self.param.new_text is not None
+
+    @property
+    def value_offset(self) -> int | None:
+        """Offset of the value in ``document.text``; None once edited (the text is the edit's)."""
+        node = self.param.value
+        return None if node is None or self.param.new_text is not None else node.start
+
+
+@dataclass(frozen=True, slots=True)
+class _Copied:
+    """The value of a parameter set from another one's text: decoded from there when read."""
+
+    document: Document
+    node: VNode
+
+
+class Plugin(PluginBase):
     """One plugin instance: its type, name and the blocks that define it, in file order."""
 
     __slots__ = ("type", "name", "scene", "blocks", "_cache", "_index")
@@ -132,7 +163,7 @@ class Plugin:
         entries = self.entries(param)
         if not entries:
             return _MISSING
-        value = _merge([self.scene._decode(e) for e in entries])
+        value = _merge([self.scene.decode(e) for e in entries])
         self._cache[param] = value
         return value
 
@@ -142,6 +173,9 @@ class Plugin:
         if not entries:
             return None
         e = entries[-1]
+        copied = e.param.decoded if not e.param.is_decoded else None
+        if isinstance(copied, _Copied):
+            return element_count(copied.document, copied.node)
         if e.param.value is None or e.param.new_text is not None:
             value = self.get(param)
             return len(value) if hasattr(value, "__len__") else None
@@ -178,25 +212,44 @@ class Plugin:
 
     # -- editing ------------------------------------------------------------------------------
     def __setitem__(self, param: str, value: Any) -> None:
-        """Set a parameter: the first occurrence is rewritten, later ones removed."""
-        text = format_param(param, value)
+        """Set a parameter: the first occurrence is rewritten, later ones removed.
+
+        ``value`` is a Python value (written by :func:`~vrtools.parse.writer.format_value`), or a
+        :class:`ParamEntry` of any plugin, whose value text is copied as is (a payload stays the
+        same bytes and is not decoded to be copied)."""
+        text, set_value = _edit(param, value)
         entries = self.entries(param)
         if entries:
             first, rest = entries[0], entries[1:]
             first.param.new_text = text
             first.block.dirty = True
-            _set_decoded(first.param, value)
+            set_value(first.param)
             for e in rest:
                 e.param.deleted = True
                 e.block.dirty = True
         else:
             doc, block = next((d, b) for d, b in self.blocks if not b.deleted)
             p = Param(-1, -1, param, None, -1, new_text=text)
-            _set_decoded(p, value)
+            set_value(p)
             block.params.append(p)
             block.dirty = True
         self._cache.pop(param, None)
         self._changed()
+
+    def set_entry(self, entry: ParamEntry, value: Any) -> None:
+        """Rewrite one occurrence of a parameter where it is, leaving its other occurrences (the
+        same parameter in repeated blocks) as they are; ``plugin[param] = value`` would fold them
+        into the first. ``value`` as for ``plugin[param] = value``."""
+        live = (not entry.param.deleted and any(b is entry.block and not b.deleted for _, b in self.blocks)
+                and any(p is entry.param for p in entry.block.params))
+        if not live:
+            raise ValueError(f"parameter '{entry.param.name}' at {entry.loc} is not a live parameter "
+                             f"of plugin '{self.label}'")
+        text, set_value = _edit(entry.param.name, value)
+        entry.param.new_text = text
+        entry.block.dirty = True
+        set_value(entry.param)
+        self._cache.pop(entry.param.name, None)   # the same occurrences: the index still holds
 
     def __delitem__(self, param: str) -> None:
         entries = self.entries(param)
@@ -212,9 +265,33 @@ class Plugin:
         return f"<Plugin {self.type} {self.name!r}>"
 
 
+def _edit(param: str, value: Any) -> tuple[str, Callable[[Param], None]]:
+    """The new ``param=...;`` text for a value or a copied entry, and how its value is read."""
+    if isinstance(value, ParamEntry):
+        src = value.param
+        text = param_text(param, value.raw)
+        if src.is_decoded:
+            decoded = src.decoded
+            return text, lambda p: _set_decoded(p, decoded)
+        if isinstance(src.decoded, _Copied):
+            lazy = src.decoded
+        elif src.value is not None:
+            lazy = _Copied(value.document, src.value)
+        else:
+            raise ValueError(f"parameter '{src.name}' at {value.loc} has no value to copy")
+        return text, lambda p: _set_lazy(p, lazy)
+    text = format_param(param, value)
+    return text, lambda p: _set_decoded(p, value)
+
+
 def _set_decoded(p: Param, value: Any) -> None:
     p.decoded = value
     p.is_decoded = True
+
+
+def _set_lazy(p: Param, source: _Copied) -> None:
+    p.decoded = source
+    p.is_decoded = False
 
 
 def _merge(values: list[Any]) -> Any:
@@ -252,7 +329,11 @@ class ParamsView(Mapping[str, Any]):
 
 @dataclass
 class IncludeInfo:
-    """An ``#include`` line, where it resolved, and whether its file was read."""
+    """An ``#include`` line, where it resolved, and whether its file was read.
+
+    ``resolved``, ``loaded`` and ``reason`` say what the loader did with the path as it was read;
+    :meth:`set_path` changes the line's path (written by :meth:`Scene.write`), not what was read.
+    """
 
     document: Document
     node: Include
@@ -263,6 +344,45 @@ class IncludeInfo:
     @property
     def loc(self) -> SourceLoc:
         return self.document.loc(self.node.start)
+
+    @property
+    def path_loc(self) -> SourceLoc:
+        """Where the path starts (just after the opening quote)."""
+        return self.document.loc(self.node.path_start)
+
+    @property
+    def path(self) -> str:
+        """The path the line holds: as read, or as :meth:`set_path` changed it."""
+        return self.node.path
+
+    @property
+    def original_path(self) -> str:
+        """The path as read from the file."""
+        return source_include_path(self.document, self.node)
+
+    @property
+    def edited(self) -> bool:
+        """Whether :meth:`set_path` changed the path (to something else than was read)."""
+        return self.node.path != self.original_path
+
+    def set_path(self, path: str) -> None:
+        """Change the line's path; writing re-emits only the text between its quotes. ValueError
+        for a path the line cannot hold (a double quote or a line break)."""
+        self.node.path = check_include_path(path)
+
+
+@dataclass(frozen=True)
+class DocumentChange:
+    """A document whose text the edits change: ``old`` as read, ``new`` as it would be written."""
+
+    document: Document
+    old: str
+    new: str
+
+    @property
+    def path(self) -> str | None:
+        """The file it was read from (None for text parsed without one)."""
+        return self.document.path
 
 
 class Scene:
@@ -344,11 +464,8 @@ class Scene:
     def add(self, type_name: str, name: str | None, params: Mapping[str, Any] | None = None,
             *, document: Document | None = None) -> Plugin:
         """Create a plugin, written at the end of ``document`` (the root file by default)."""
-        from .parser import _IDENT
-        if not _IDENT.fullmatch(type_name):
-            raise ValueError(f"invalid plugin type {type_name!r}")
+        check_type_name(type_name)
         if name is not None:
-            from .writer import check_reference_name
             check_reference_name(name)
         if name is not None and name in self:
             raise ValueError(f"a plugin named '{name}' already exists")
@@ -371,14 +488,18 @@ class Scene:
         self._live = None
 
     # -- decoding -----------------------------------------------------------------------------
-    def _decode(self, entry: ParamEntry) -> Any:
+    def decode(self, entry: ParamEntry) -> Any:
+        """The decoded value of one occurrence of a parameter (cached on it); VrsceneError for a
+        payload that does not decode."""
         p = entry.param
         if not p.is_decoded:
-            dec = self._decoders.get(id(entry.document))
+            source = p.decoded
+            doc, node = (source.document, source.node) if isinstance(source, _Copied) else (entry.document, p.value)
+            dec = self._decoders.get(id(doc))
             if dec is None:
-                dec = self._decoders[id(entry.document)] = Decoder(entry.document, self.max_payload_bytes)
+                dec = self._decoders[id(doc)] = Decoder(doc, self.max_payload_bytes)
             with np.errstate(over="ignore"):  # 1e999 reads as inf, as in V-Ray; lint reports it
-                p.decoded = dec.value(p.value)  # type: ignore[arg-type]
+                p.decoded = dec.value(node)  # type: ignore[arg-type]
             p.is_decoded = True
         return p.decoded
 
@@ -398,9 +519,62 @@ class Scene:
         n = 0
         for plugin in self.live_plugins():
             for e in plugin.entries():
-                self._decode(e)
+                self.decode(e)
                 n += 1
         return n
+
+    # -- writing ------------------------------------------------------------------------------
+    def changed_documents(self) -> list[DocumentChange]:
+        """The documents whose text the edits change (emitted text differs from what was read),
+        in document order (the root first)."""
+        out = []
+        for doc in self.documents:
+            new = emit_document(doc)
+            if new is not doc.text and new != doc.text:
+                out.append(DocumentChange(doc, doc.text, new))
+        return out
+
+    def write(self, targets: Mapping[Document, str | os.PathLike[str]] | None = None, *,
+              in_place: bool = True) -> list[str]:
+        """Write every changed document as one transaction; returns the files written, in
+        document order.
+
+        A changed document goes back to the file it was read from (``in_place``; with
+        ``in_place=False`` one not in ``targets`` is a ValueError and nothing is written). A
+        document in ``targets`` goes to the path given there, changed or not. Every temporary
+        file is written (beside its target) before the first rename; if any step fails the
+        temporaries are removed, every original stays byte-identical and :class:`VrsceneError`
+        names the file. A file keeps its permission bits; a symbolic link is written through
+        (to its target); the text is written exactly (byte order mark and line endings kept).
+        """
+        targets = dict(targets or {})
+        known = {id(d) for d in self.documents}
+        for doc in targets:
+            if id(doc) not in known:
+                raise ValueError(f"document '{doc.path or '<string>'}' is not part of this scene")
+        changed = {id(c.document): c for c in self.changed_documents()}
+        plan: list[tuple[str, str]] = []
+        for doc in self.documents:
+            change = changed.get(id(doc))
+            if doc in targets:
+                dest = os.fspath(targets[doc])
+            elif change is None:
+                continue
+            elif not in_place:
+                raise ValueError(f"'{doc.path or '<string>'}' has edits and would be rewritten in place "
+                                 f"(pass in_place=True, or give it a target path)")
+            elif doc.path is None:
+                raise ValueError("the scene was read from text: give its document a target path")
+            else:
+                dest = doc.path
+            plan.append((dest, change.new if change is not None else doc.text))
+        try:
+            _fsutil.write_files([(dest, text.encode("utf-8")) for dest, text in plan])
+        except _fsutil.WriteError as err:
+            raise VrsceneError(f"cannot write: {err.reason}" + "".join(
+                f"; could not put back '{p}' (its original bytes are in '{k}')" for p, k in err.not_restored),
+                err.path, 0, 0, kind="write") from err
+        return [dest for dest, _ in plan]
 
 
 # ---- loading ------------------------------------------------------------------------------------
@@ -534,14 +708,11 @@ def dumps(scene: Scene) -> str:
 
 
 def dump(scene: Scene, path: str | os.PathLike[str], *, write_includes: bool = False) -> None:
-    """Write the root file to ``path`` atomically. Edited included files are written back to their
-    own paths only with ``write_includes``; otherwise their unsaved edits are an error."""
-    from .._fsutil import atomic_write_text
-    pending = [d for d in scene.documents[1:] if d.modified]
+    """Write the root file to ``path``, atomically. Edited included files are written back to their
+    own paths (in the same transaction, :meth:`Scene.write`) only with ``write_includes``;
+    otherwise their unsaved edits are an error."""
+    pending = [c.document for c in scene.changed_documents() if c.document is not scene.root]
     if pending and not write_includes:
         raise ValueError("included files have unsaved edits: " + ", ".join(str(d.path) for d in pending)
                          + " (pass write_includes=True)")
-    atomic_write_text(path, dumps(scene))
-    for doc in pending:
-        assert doc.path is not None
-        atomic_write_text(doc.path, emit_document(doc))
+    scene.write({scene.root: path}, in_place=write_includes)

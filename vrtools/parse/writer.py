@@ -12,6 +12,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from . import codecs
+from .names import PluginBase, check_reference_name
 from .syntax import Block, Document, Include, Param, Trivia, VCall, VName, VNode, VNumber, VString, VTextList, VTuple
 from .values import (AColor, Color, Interpolated, Matrix, OutputRef, PluginRef, Transform,
                      TypedList, Vector)
@@ -109,7 +110,6 @@ def _typed_array(kind: str, arr: np.ndarray) -> str:
 
 def format_value(value: Any) -> str:
     """V-Ray text for a Python value (see :mod:`vrtools.parse.values` for the types)."""
-    from .scene import Plugin  # local: scene imports writer
     if isinstance(value, (bool, int, float, np.integer, np.floating, np.bool_)):
         return _number(value)
     if isinstance(value, str):
@@ -126,7 +126,7 @@ def format_value(value: Any) -> str:
         if not value.output.isidentifier():
             raise ValueError(f"invalid output name {value.output!r}: expected an identifier")
         return f"{check_reference_name(value.plugin)}::{value.output}"
-    if isinstance(value, Plugin):
+    if isinstance(value, PluginBase):
         if value.name is None:
             raise ValueError(f"cannot reference the name-less '{value.type}' block")
         return check_reference_name(value.name)
@@ -145,17 +145,14 @@ def format_value(value: Any) -> str:
     raise TypeError(f"cannot write a value of type {type(value).__name__}")
 
 
-def check_reference_name(name: str) -> str:
-    """A plugin name that reads back as a reference: name characters only, not a number."""
-    from .parser import _NUMBER, NAME_PATTERN
-    import re
-    if not re.fullmatch(NAME_PATTERN, name) or "::" in name or _NUMBER.fullmatch(name):
-        raise ValueError(f"invalid plugin name {name!r}: use letters, digits and _@|:.- and not a bare number")
-    return name
-
-
 def format_param(name: str, value: Any) -> str:
+    """``name=value;`` for a Python value."""
     return f"{name}={format_value(value)};"
+
+
+def param_text(name: str, raw: str) -> str:
+    """``name=raw;`` for a value's exact text (copied from another parameter as is)."""
+    return f"{name}={raw};"
 
 
 # ---- whole documents ----------------------------------------------------------------------------
@@ -230,9 +227,41 @@ def _newline(doc: Document) -> str:
     return "\r\n" if i > 0 and doc.text[i - 1] == "\r" else "\n"
 
 
+def source_include_path(doc: Document, node: Include) -> str:
+    """The path an ``#include`` line holds in the source text (``node.path`` once it is edited)."""
+    return doc.text[node.path_start:node.end - 1]
+
+
+def include_edited(doc: Document, node: Include) -> bool:
+    """Whether the include's path was changed since the document was read."""
+    return node.path != doc.text[node.path_start:node.end - 1]
+
+
+def emit_include(doc: Document, node: Include) -> str:
+    """An ``#include`` line: verbatim, or with only the text between its quotes replaced."""
+    text = doc.text
+    if not include_edited(doc, node):
+        return text[node.start:node.end]
+    return text[node.start:node.path_start] + node.path + text[node.end - 1:node.end]
+
+
+def document_edited(doc: Document) -> bool:
+    """Whether any edit touches the document: a block set, added or removed, or an include's path."""
+    if doc.appended:
+        return True
+    text = doc.text
+    for item in doc.items:
+        if isinstance(item, Block):
+            if item.dirty or item.deleted:
+                return True
+        elif isinstance(item, Include) and item.path != text[item.path_start:item.end - 1]:
+            return True
+    return False
+
+
 def emit_document(doc: Document) -> str:
     """The document's text with its edits applied; identical to the input when nothing changed."""
-    if not doc.modified:
+    if not document_edited(doc):
         return doc.text
     text = doc.text
     out: list[str] = []
@@ -243,6 +272,8 @@ def emit_document(doc: Document) -> str:
                 skip_newline = True
                 continue
             out.append(emit_block(doc, item))
+        elif isinstance(item, Include):
+            out.append(emit_include(doc, item))
         else:
             chunk = text[item.start:item.end]
             if skip_newline and isinstance(item, Trivia):
@@ -370,7 +401,7 @@ def format_document(doc: Document) -> str:
         if isinstance(item, Include):
             if out and not prev_was_comment and not out[-1].startswith("#include"):
                 out.append("")
-            out.append(doc.text[item.start:item.end])
+            out.append(emit_include(doc, item))
             prev_was_comment = False
             continue
         if isinstance(item, Block):

@@ -26,6 +26,6 @@ def check(ctx: LintContext) -> Iterator[Finding]:
     for plugin in ctx.plugins():
         for entry in plugin.entries():
             try:
-                ctx.scene._decode(entry)
+                ctx.scene.decode(entry)
             except VrsceneError as err:
                 yield ctx.finding(err.message, plugin, entry.param.name, loc=err.loc)

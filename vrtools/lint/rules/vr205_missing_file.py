@@ -51,7 +51,7 @@ def check(ctx: LintContext) -> Iterator[Finding]:
     for fv in file_values(ctx):
         if not windows and is_windows_path(fv.path):
             continue  # VR206
-        sequence = fv.plugin.type == "BitmapBuffer" and bool(ctx.value(fv.plugin, "frame_sequence"))
+        sequence = fv.sequence
         result = resolve(fv.path, search_bases(ctx, fv.plugin.path), sequence)
         if result is None or result[0]:
             continue

@@ -11,8 +11,8 @@ stitched together with ``#include``; the assets are named by path).
 
 Example: ``BitmapBuffer bmp { file="C:\\projects\\shot\\wood.png"; }`` linted on Linux.
 Fix: make the path relative to the scene, or remap it on the worker with V-Ray's path remapping
-(``-remapPathFile`` / ``VRAY_PATH_REMAP_FILEPATH``). No automatic fix: remapping asset paths is a
-planned ``vrtool assets remap`` feature.
+(``-remapPathFile`` / ``VRAY_PATH_REMAP_FILEPATH``), or rewrite the prefixes with ``vrtool assets
+remap``. No automatic fix: the right prefix is the user's to give.
 """
 
 from __future__ import annotations
