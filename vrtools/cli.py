@@ -51,7 +51,7 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
                 raise
             click.echo(f"vrtool: internal error: {type(err).__name__}: {err} "
                        "(set VRTOOL_DEBUG=1 for the traceback and please report it)", err=True)
-            sys.exit(EXIT_FINDINGS)
+            sys.exit(EXIT_INPUT)  # never 1: that would read as "findings" to a CI gate
     return wrapper
 
 
@@ -72,13 +72,16 @@ def info(scene: str, as_json: bool, no_includes: bool) -> None:
     Geometry totals come from payload headers: no payload is decoded.
     """
     if scene.lower().endswith(".vrmesh"):
-        from .convert.vrmesh import read_vrmesh
+        from .vray.vrmesh import read_vrmesh
         data = read_vrmesh(scene).summary()
         click.echo(json.dumps(data, indent=2, default=str) if as_json else _summary_text(scene, data))
         return
     from .parse.info import scene_info
-    from .schema.overlay import FILE_PARAMS
-    summary = scene_info(load(scene, follow_includes=not no_includes), FILE_PARAMS)
+    from .vray.files import param_refs
+    loaded = load(scene, follow_includes=not no_includes)
+    assets = [{"plugin": r.label, "param": r.param, "path": r.path, "loc": str(r.entry.loc if r.entry else r.loc)}
+              for r in param_refs(loaded, unread=True)]
+    summary = scene_info(loaded, assets=assets)
     if as_json:
         click.echo(json.dumps(summary.to_dict(), indent=2))
         return
@@ -99,7 +102,7 @@ def info(scene: str, as_json: bool, no_includes: bool) -> None:
     if summary.assets:
         click.echo("  assets:")
         for a in summary.assets:
-            click.echo(f"    {a.path}  ({a.plugin}.{a.param})")
+            click.echo(f"    {a['path']}  ({a['plugin']}.{a['param']})")
     click.echo("  plugins:")
     width = max((len(t) for t in summary.plugins_by_type), default=0)
     for t, n in summary.plugins_by_type.items():
@@ -358,7 +361,7 @@ def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: 
     if info_only:
         for path in _mesh_inputs(paths):
             if path.lower().endswith(".vrmesh"):
-                from .convert.vrmesh import read_vrmesh
+                from .vray.vrmesh import read_vrmesh
                 click.echo(_summary_text(path, read_vrmesh(path).summary()))
                 continue
             frames = read_meshes(path, options)
@@ -533,18 +536,6 @@ def _codes(values: tuple[str, ...]) -> list[str]:
     return [c.strip() for v in values for c in v.split(",") if c.strip()]
 
 
-def _scene_files(paths: tuple[str, ...]) -> list[str]:
-    from pathlib import Path
-    files: list[str] = []
-    for p in paths:
-        path = Path(p)
-        if path.is_dir():
-            files.extend(str(f) for f in sorted(path.rglob("*.vrscene")) if f.is_file())
-        else:
-            files.append(p)
-    return files
-
-
 @main.command()
 @click.argument("paths", nargs=-1, type=click.Path())
 @click.option("--select", multiple=True, help="Rules to run (codes, prefixes like VR3, names, ALL); comma-separated.")
@@ -552,6 +543,8 @@ def _scene_files(paths: tuple[str, ...]) -> list[str]:
 @click.option("--extend-select", multiple=True, help="Rules to add to the selection.")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False, exists=True),
               help="A vrtool.toml or pyproject.toml (default: the nearest one from the current folder).")
+@click.option("--standalone", is_flag=True,
+              help="Check every file as a whole scene: a fragment's dangling references are errors.")
 @click.option("--fix", is_flag=True, help="Apply safe fixes in place.")
 @click.option("--unsafe-fixes", is_flag=True, help="With --fix or --diff: also apply fixes that change the render.")
 @click.option("--diff", is_flag=True, help="Show what the fixes would change; write nothing.")
@@ -566,19 +559,17 @@ def _scene_files(paths: tuple[str, ...]) -> list[str]:
 @click.option("-q", "--quiet", is_flag=True, help="No summary line.")
 @handle_errors
 def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...], extend_select: tuple[str, ...],
-         config_file: str | None, fix: bool, unsafe_fixes: bool, diff: bool, output_format: str,
+         config_file: str | None, standalone: bool, fix: bool, unsafe_fixes: bool, diff: bool, output_format: str,
          statistics: bool, list_rules: bool, markdown: bool, exit_zero: bool, fail_on: str, quiet: bool) -> None:
     """Lint .vrscene files or folders (default: the current folder).
 
     Exit codes: 0 clean, 1 findings, 2 usage errors or unreadable input.
     """
-    import difflib
     from pathlib import Path
-    from ._fsutil import atomic_write_text
     from .lint import config as lint_config
-    from .lint import engine, report
+    from .lint import report
     from .lint.rule import RULES
-    from .parse.errors import VrsceneError as _Err
+    from .lint.run import lint_paths
 
     if list_rules:
         if markdown:
@@ -601,74 +592,26 @@ def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...
         lint_config.check_selectors([*(cfg.select or []), *cfg.ignore, *cfg.extend_select], "command line")
     except lint_config.ConfigError as err:
         _fail_input(f"vrtool: {err}")
-    files = _scene_files(paths or (".",))
-    if not files:
+    run = lint_paths(paths or (".",), cfg, fix=fix, unsafe_fixes=unsafe_fixes, diff=diff, standalone=standalone)
+    if not run.inputs:
         click.echo("vrtool: no .vrscene files to lint", err=True)
         return
-    results: list[engine.LintResult] = []
-    unreadable = 0
-    for f in files:
-        try:
-            results.append(engine.lint_file(f, cfg))
-        except _Err as err:
-            click.echo(str(err), err=True)
-            unreadable += 1
-    # a file included by another linted file is reported as part of that file
-    included = {os.path.realpath(d.path) for r in results for d in r.scene.documents[1:] if d.path}
-    if len(results) > 1:
-        results = [r for r in results if os.path.realpath(r.path) not in included]
-    fixed_count = 0
-    if fix or diff:
-        relinted = []
-        for r in results:
-            plan = engine.plan_fixes(r, unsafe=unsafe_fixes)
-            for a, b in plan.conflicts:
-                click.echo(f"vrtool: {r.path}: fixes conflict, neither applied: '{a.description}' and "
-                           f"'{b.description}'", err=True)
-            for fix in plan.apply:
-                fix.apply()
-            applied = plan.apply
-            changes = engine.fixed_documents(r.scene)
-            if diff:
-                for path, (old, new) in changes.items():
-                    click.echo("".join(difflib.unified_diff(old.splitlines(True), new.splitlines(True),
-                                                            f"a/{path}", f"b/{path}")), nl=False)
-                fixed_count += len(applied)
-                relinted.append(r)
-                continue
-            for path, (_, new) in changes.items():
-                atomic_write_text(path, new)
-            fixed_count += len(applied)
-            relinted.append(engine.lint_file(r.path, cfg) if changes else r)
-        results = relinted
-    seen: set[tuple] = set()
-    diags = []
-    for r in results:
-        for d in r.diagnostics:
-            key = (str(d.loc), d.code, d.message)
-            if key not in seen:
-                seen.add(key)
-                diags.append(d)
+    for bad in run.unreadable:
+        click.echo(str(bad), err=True)
+    for file_run in run.files:
+        for conflict in file_run.conflicts:
+            click.echo(f"vrtool: {conflict}", err=True)
+        for change in file_run.diffs:
+            click.echo(change.unified(), nl=False)
     if diff:
-        sys.exit(EXIT_FINDINGS if fixed_count and not exit_zero else EXIT_OK)
+        sys.exit(run.exit_code(fail_on, exit_zero))
     if statistics:
-        click.echo(report.statistics(diags), nl=False)
+        click.echo(report.statistics(run.diagnostics), nl=False)
     else:
-        click.echo(report.render(output_format, diags, [r.code for r in cfg.rules_for()]), nl=False)
+        click.echo(report.render(output_format, run.diagnostics, [r.code for r in run.config.rules_for()]), nl=False)
     if output_format == "text" and not quiet:
-        safe = sum(1 for d in diags if d.fix is not None and getattr(d.fix, "safe", False))
-        msg = f"Found {len(diags)} finding{'s' if len(diags) != 1 else ''}"
-        if fixed_count:
-            msg += f" ({fixed_count} fixed)"
-        if safe:
-            msg += f"; {safe} fixable with --fix"
-        click.echo(msg + "." if diags or fixed_count else "All checks passed.", err=not diags)
-    if unreadable:
-        sys.exit(EXIT_INPUT)
-    rank = {"info": 0, "warning": 1, "error": 2}
-    failing = [d for d in diags if rank[d.severity.value] >= rank[fail_on]]
-    if failing and not exit_zero:
-        sys.exit(EXIT_FINDINGS)
+        click.echo(report.summary(run.diagnostics, run.fixed, len(run.unreadable)), err=not run.diagnostics)
+    sys.exit(run.exit_code(fail_on, exit_zero))
 
 
 def _same_as_disk(doc: Any) -> bool:

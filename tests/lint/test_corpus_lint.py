@@ -1,7 +1,8 @@
 """Invariants that hold for every real V-Ray export in ../shared/corpus (and for the ones nobody here
 has seen): V-Ray wrote and rendered these files, so
 
-- no error-severity finding from any rule, linted alone or as a folder (as ``vrtool lint`` does);
+- no error-severity finding from any rule, linted alone or as a folder (as ``vrtool lint`` does),
+  and ``lint_paths`` on the folder gives the CLI's findings;
 - ``--fix`` and ``--fix --unsafe-fixes`` never fail, converge (a second run changes nothing), and
   leave files ``vrtool verify`` accepts;
 - safe fixes delete no parameter and no plugin (V-Ray reads what V-Ray wrote).
@@ -12,6 +13,7 @@ No list of expected codes per file: the corpus grows, and these must hold on any
 from __future__ import annotations
 
 import collections
+import json
 import shutil
 from pathlib import Path
 
@@ -20,7 +22,8 @@ from click.testing import CliRunner
 
 import vrtools
 from vrtools.cli import main
-from vrtools.lint import LintConfig, lint_file
+from vrtools.lint import LintConfig, lint_file, lint_paths
+from vrtools.lint.report import as_json
 
 from ..conftest import CORPUS, corpus_files, needs_corpus
 
@@ -44,9 +47,12 @@ def test_no_error_on_any_real_export_linted_alone(capsys: pytest.CaptureFixture[
     assert errors == []
 
 
-def test_the_corpus_folder_lints_with_exit_0() -> None:
+def test_the_corpus_folder_lints_with_exit_0_and_the_library_agrees() -> None:
     r = CliRunner().invoke(main, ["lint", "--select", "ALL", "--output-format", "json", str(CORPUS / "vrscene")])
     assert r.exit_code == 0, r.output[-3000:]
+    run = lint_paths(CORPUS / "vrscene", LintConfig(select=["ALL"]))
+    assert run.unreadable == [] and run.exit_code() == 0
+    assert json.loads(r.stdout) == json.loads(as_json(run.diagnostics))
 
 
 def _params(root: Path) -> set[tuple[str, str, str]]:

@@ -77,6 +77,42 @@ def test_noqa_on_the_line_and_disable_enable_regions() -> None:
     assert [(d.code, d.loc.line) for d in diags] == [("VR102", 3), ("VR102", 11)]
 
 
+def test_a_directive_inside_a_string_literal_suppresses_nothing() -> None:
+    text = ('RenderView v {\n  fov="// vrtool: noqa VR103";\n  colour=1;  // vrtool: noqa VR102\n}\n'
+            'BRDFVRayMtl m {\n  colr="// vrtool: disable";\n}\n'
+            '#include "x// vrtool: disable.vrscene"\n')
+    diags = lint_text(text, LintConfig(select=["VR102", "VR103", "VR901"]), "t.vrscene").diagnostics
+    assert [(d.code, d.loc.line) for d in diags] == [("VR103", 2), ("VR102", 6)]  # and no VR901 for the strings
+
+
+def test_directives_come_from_comments_anywhere_but_not_from_block_comments() -> None:
+    text = ("RenderView v {\n  fov=List(1, // vrtool: noqa VR103\n    2);\n"
+            "  colour=1;  /* // vrtool: noqa VR102 */\n}\n")
+    diags = lint_text(text, LintConfig(select=["VR102", "VR103"]), "t.vrscene").diagnostics
+    assert [(d.code, d.loc.line) for d in diags] == [("VR102", 4)]
+
+
+def test_comment_tokens_of_the_syntax_tree() -> None:
+    from vrtools.lint.suppress import comments
+    from vrtools.parse.scene import loads
+    text = ('// head\n#include "a//b.vrscene"\nRenderView v { // c1\n  fov /* = */ = "/* no */";\n'
+            '  l=List("//", interpolate((1, "//x")));/*b*/\n}\n// end')
+    doc = loads(text).documents[0]
+    assert [text[a:b] for a, b in comments(doc)] == ["// head", "// c1", "/* = */", "/*b*/", "// end"]
+
+
+def test_schema_backed_rules_take_code_name_and_severity_from_the_checker() -> None:
+    import inspect
+    import sys
+    from vrtools.schema import checker
+    assert len(checker.CODES) == 11
+    for c in checker.CODES:
+        r = RULES[c.code]
+        assert (r.code, r.name, r.severity) == (c.code, c.name, c.severity)
+        code = inspect.getsource(sys.modules[r.check.__module__]).split('"""', 2)[2]  # below the docstring
+        assert f'"{c.code}"' not in code and f'"{c.name}"' not in code, r.check.__module__
+
+
 def test_unused_suppressions_are_reported() -> None:
     text = ("RenderView v {\n  fov=0.8;  // vrtool: noqa VR103\n}\n"
             "BRDFVRayMtl m {\n  colr=1;  // vrtool: noqa\n}\n")

@@ -61,6 +61,7 @@ class LintConfig:
     options: dict[str, dict[str, Any]] = field(default_factory=dict)
     root: str = "."          # per-file-ignores globs are relative to this folder
     source: str | None = None
+    standalone: bool = False  # check every file as a whole scene (no fragment leniency); not a file key
     _cache_key: tuple = field(default=(), repr=False, compare=False)
     _selected: list[Rule] = field(default_factory=list, repr=False, compare=False)
 

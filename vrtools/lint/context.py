@@ -19,9 +19,10 @@ _UNSET = object()
 class LintContext:
     """One scene being linted. Rules read through it; nothing here decodes a payload by itself."""
 
-    def __init__(self, scene: Scene, options: dict[str, Any] | None = None) -> None:
+    def __init__(self, scene: Scene, options: dict[str, Any] | None = None, *, standalone: bool = False) -> None:
         self.scene = scene
         self.options: dict[str, Any] = options or {}
+        self.standalone = standalone   # schema checks treat the scene as whole, never as a fragment
 
     # -- scene lookups ----------------------------------------------------------------------------
     @property
@@ -74,8 +75,9 @@ class LintContext:
 
     @cached_property
     def _schema_pass(self) -> SchemaPass:
-        """One walk over every parameter: the schema findings and the reference graph."""
-        return check_pass(self.scene)
+        """One walk over every parameter: the schema findings and the reference graph. A scene that
+        looks like a fragment gets its dangling references as information unless ``standalone``."""
+        return check_pass(self.scene, self.standalone)
 
     @property
     def schema_diagnostics(self) -> list[Diagnostic]:

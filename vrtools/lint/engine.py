@@ -6,7 +6,6 @@ from dataclasses import dataclass, field
 
 from ..diagnostics import Diagnostic
 from ..parse.scene import Scene, load
-from ..parse.writer import emit_document
 from . import rules as _rules  # noqa: F401  (registers every rule)
 from .config import LintConfig
 from .context import LintContext
@@ -36,7 +35,7 @@ def lint_scene(scene: Scene, config: LintConfig | None = None, path: str | None 
     config = config or LintConfig()
     path = path or scene.root.path or "<string>"
     rules = config.rules_for(path)
-    ctx = LintContext(scene)
+    ctx = LintContext(scene, standalone=config.standalone)
     diags: list[Diagnostic] = []
     for r in rules:
         if r.code == UNUSED_SUPPRESSION:
@@ -125,13 +124,3 @@ def apply_fixes(result: LintResult, *, unsafe: bool = False) -> list[Fix]:
         fix.apply()
     return plan.apply
 
-
-def fixed_documents(scene: Scene) -> dict[str, tuple[str, str]]:
-    """path -> (old text, new text) for every document a fix changed."""
-    out = {}
-    for doc in scene.documents:
-        if doc.modified and doc.path is not None:
-            new = emit_document(doc)
-            if new != doc.text:
-                out[doc.path] = (doc.text, new)
-    return out

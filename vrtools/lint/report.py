@@ -111,6 +111,22 @@ def statistics(diags: list[Diagnostic]) -> str:
     return "\n".join(lines) + ("\n" if lines else "")
 
 
+def summary(diags: list[Diagnostic], fixed: int = 0, unreadable: int = 0) -> str:
+    """The text format's last line: ``Found 3 findings (1 fixed); 2 fixable with --fix.``, or
+    ``All checks passed.`` when there is nothing at all (never when an input could not be read)."""
+    if not diags and not fixed and not unreadable:
+        return "All checks passed."
+    safe = sum(1 for d in diags if d.fix is not None and getattr(d.fix, "safe", False))
+    msg = f"Found {len(diags)} finding{'s' if len(diags) != 1 else ''}"
+    if fixed:
+        msg += f" ({fixed} fixed)"
+    if safe:
+        msg += f"; {safe} fixable with --fix"
+    if unreadable:
+        msg += f"; {unreadable} file{'s' if unreadable != 1 else ''} could not be read"
+    return msg + "."
+
+
 def render(fmt: str, diags: list[Diagnostic], rules: Iterable[str] | None = None) -> str:
     if fmt == "text":
         return text(diags)

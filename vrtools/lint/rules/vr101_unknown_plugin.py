@@ -13,12 +13,13 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from ...diagnostics import Severity
+from ...schema.checker import UNKNOWN_PLUGIN
 from ..context import LintContext
 from ..rule import Finding, rule
 from ._schema import schema_findings
 
 
-@rule("VR101", "unknown-plugin", Severity.WARNING, "a plugin type V-Ray does not know")
+@rule(UNKNOWN_PLUGIN.code, UNKNOWN_PLUGIN.name, UNKNOWN_PLUGIN.severity,
+      "a plugin type V-Ray does not know")
 def check(ctx: LintContext) -> Iterator[Finding]:
-    yield from schema_findings(ctx, "VR101")
+    yield from schema_findings(ctx, UNKNOWN_PLUGIN.code)

@@ -12,12 +12,13 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from ...diagnostics import Severity
+from ...schema.checker import UNKNOWN_PARAMETER
 from ..context import LintContext
 from ..rule import Finding, rule
 from ._schema import schema_findings
 
 
-@rule("VR102", "unknown-parameter", Severity.WARNING, "a parameter the plugin does not have")
+@rule(UNKNOWN_PARAMETER.code, UNKNOWN_PARAMETER.name, UNKNOWN_PARAMETER.severity,
+      "a parameter the plugin does not have")
 def check(ctx: LintContext) -> Iterator[Finding]:
-    yield from schema_findings(ctx, "VR102")
+    yield from schema_findings(ctx, UNKNOWN_PARAMETER.code)

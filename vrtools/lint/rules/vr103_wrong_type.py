@@ -14,12 +14,13 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from ...diagnostics import Severity
+from ...schema.checker import WRONG_TYPE
 from ..context import LintContext
 from ..rule import Finding, rule
 from ._schema import schema_findings
 
 
-@rule("VR103", "wrong-type", Severity.ERROR, "a value of the wrong type")
+@rule(WRONG_TYPE.code, WRONG_TYPE.name, WRONG_TYPE.severity,
+      "a value of the wrong type")
 def check(ctx: LintContext) -> Iterator[Finding]:
-    yield from schema_findings(ctx, "VR103")
+    yield from schema_findings(ctx, WRONG_TYPE.code)

@@ -12,12 +12,13 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from ...diagnostics import Severity
+from ...schema.checker import BAD_ENUM
 from ..context import LintContext
 from ..rule import Finding, rule
 from ._schema import schema_findings
 
 
-@rule("VR104", "bad-enum", Severity.ERROR, "an enum value the parameter does not have")
+@rule(BAD_ENUM.code, BAD_ENUM.name, BAD_ENUM.severity,
+      "an enum value the parameter does not have")
 def check(ctx: LintContext) -> Iterator[Finding]:
-    yield from schema_findings(ctx, "VR104")
+    yield from schema_findings(ctx, BAD_ENUM.code)

@@ -13,12 +13,13 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from ...diagnostics import Severity
+from ...schema.checker import OUT_OF_RANGE
 from ..context import LintContext
 from ..rule import Finding, rule
 from ._schema import schema_findings
 
 
-@rule("VR105", "out-of-range", Severity.WARNING, "a value outside the parameter's range")
+@rule(OUT_OF_RANGE.code, OUT_OF_RANGE.name, OUT_OF_RANGE.severity,
+      "a value outside the parameter's range")
 def check(ctx: LintContext) -> Iterator[Finding]:
-    yield from schema_findings(ctx, "VR105")
+    yield from schema_findings(ctx, OUT_OF_RANGE.code)

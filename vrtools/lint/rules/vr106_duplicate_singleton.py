@@ -13,12 +13,13 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from ...diagnostics import Severity
+from ...schema.checker import DUPLICATE_SINGLETON
 from ..context import LintContext
 from ..rule import Finding, rule
 from ._schema import schema_findings
 
 
-@rule("VR106", "duplicate-singleton", Severity.ERROR, "a singleton settings plugin defined twice")
+@rule(DUPLICATE_SINGLETON.code, DUPLICATE_SINGLETON.name, DUPLICATE_SINGLETON.severity,
+      "a singleton settings plugin defined twice")
 def check(ctx: LintContext) -> Iterator[Finding]:
-    yield from schema_findings(ctx, "VR106")
+    yield from schema_findings(ctx, DUPLICATE_SINGLETON.code)

@@ -13,12 +13,13 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from ...diagnostics import Severity
+from ...schema.checker import DANGLING_REFERENCE
 from ..context import LintContext
 from ..rule import Finding, rule
 from ._schema import schema_findings
 
 
-@rule("VR201", "dangling-reference", Severity.ERROR, "a reference to a plugin that is not defined")
+@rule(DANGLING_REFERENCE.code, DANGLING_REFERENCE.name, DANGLING_REFERENCE.severity,
+      "a reference to a plugin that is not defined")
 def check(ctx: LintContext) -> Iterator[Finding]:
-    yield from schema_findings(ctx, "VR201")
+    yield from schema_findings(ctx, DANGLING_REFERENCE.code)

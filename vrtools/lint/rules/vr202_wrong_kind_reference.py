@@ -13,12 +13,13 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from ...diagnostics import Severity
+from ...schema.checker import WRONG_KIND_REFERENCE
 from ..context import LintContext
 from ..rule import Finding, rule
 from ._schema import schema_findings
 
 
-@rule("VR202", "wrong-kind-reference", Severity.ERROR, "a reference to a plugin of the wrong kind")
+@rule(WRONG_KIND_REFERENCE.code, WRONG_KIND_REFERENCE.name, WRONG_KIND_REFERENCE.severity,
+      "a reference to a plugin of the wrong kind")
 def check(ctx: LintContext) -> Iterator[Finding]:
-    yield from schema_findings(ctx, "VR202")
+    yield from schema_findings(ctx, WRONG_KIND_REFERENCE.code)

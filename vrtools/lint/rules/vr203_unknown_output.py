@@ -12,12 +12,13 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from ...diagnostics import Severity
+from ...schema.checker import UNKNOWN_OUTPUT
 from ..context import LintContext
 from ..rule import Finding, rule
 from ._schema import schema_findings
 
 
-@rule("VR203", "unknown-output", Severity.ERROR, "a plugin::output the plugin does not have")
+@rule(UNKNOWN_OUTPUT.code, UNKNOWN_OUTPUT.name, UNKNOWN_OUTPUT.severity,
+      "a plugin::output the plugin does not have")
 def check(ctx: LintContext) -> Iterator[Finding]:
-    yield from schema_findings(ctx, "VR203")
+    yield from schema_findings(ctx, UNKNOWN_OUTPUT.code)
