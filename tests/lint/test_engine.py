@@ -151,9 +151,14 @@ Node n {
 
 def test_a_fix_on_a_plugin_another_fix_deletes_is_dropped() -> None:
     result = lint_text(ORPHAN_WITH_FRESNEL_OFF, LintConfig(select=["VR204", "VR601"]), "t.vrscene")
-    assert {d.code for d in result.diagnostics} == {"VR204", "VR601"}
+    # the material rules skip what VR204 reports (one cause, one finding) ...
+    assert [d.code for d in result.diagnostics] == ["VR204"]
+    # ... and a fix that edits a plugin another fix deletes is dropped from the plan, not applied
+    (orphan,) = result.diagnostics
+    edit = LintContext.set_fix(result.scene["unused"], "fresnel", 1, safe=False)
+    result.diagnostics.append(replace(orphan, code="VR601", fix=edit))
     plan = plan_fixes(result, unsafe=True)
-    assert [f.deletes_plugin for f in plan.apply] == [True] and len(plan.dropped) == 1
+    assert [f.deletes_plugin for f in plan.apply] == [True] and plan.dropped == [edit]
     apply_fixes(result, unsafe=True)                  # used to raise StopIteration
     assert "unused" not in result.scene
 

@@ -25,7 +25,7 @@ def test_left_out_and_missing_get_the_default_off() -> None:
     assert where(d) == [("VR308", 3, 1)]
     assert d[0].message == ("no 'SettingsGI' in the scene, so global illumination is off (the default): the guide "
                             "says any photorealistic render needs GI")
-    assert d[0].fix is None
+    assert d[0].fix is not None and not d[0].fix.safe      # adds SettingsGI { on=1; }
 
 
 @pytest.mark.parametrize("text", [
@@ -41,3 +41,10 @@ def test_unsafe_fix_turns_gi_on() -> None:
     assert fixed(OFF, "VR308") == OFF
     assert fixed(OFF, "VR308", unsafe=True) == "SettingsGI gi {\n  on=1;\n  primary_engine=2;\n}\n"
     assert fixed("SettingsGI gi {\n}\n", "VR308", unsafe=True) == "SettingsGI gi {\n  on=1;\n}\n"
+
+
+def test_unsafe_fix_adds_the_missing_settings_gi() -> None:
+    text = "RenderView v {\n}\nNode n {\n}\nSettingsOutput o {\n}\n"
+    out = fixed(text, "VR308", unsafe=True)
+    assert out.startswith(text) and "SettingsGI settingsGI {\n  on=1;\n}" in out
+    assert lint(out, "VR308") == []

@@ -23,7 +23,7 @@ def test_defaults_read_an_8_bit_color_texture_undecoded() -> None:
     assert where(d) == [("VR310", 1, 1)]
     assert d[0].message == MSG.format(name="b", base="wood.jpg", state="color_space 1 (default) and gamma 1 (default)")
     assert fixed(text, "VR310") == text
-    assert fixed(text, "VR310", unsafe=True) == scene('  file="maps/wood.jpg";\n  color_space=2;\n')
+    assert fixed(text, "VR310", unsafe=True) == scene('  file="maps/wood.jpg";\n  transfer_function=2;\n')
 
 
 def test_linear_and_wrong_gamma_are_reported_at_the_parameter() -> None:
@@ -43,10 +43,8 @@ def test_transfer_function_takes_precedence_and_is_what_the_fix_sets() -> None:
     assert fixed(text, "VR310", unsafe=True) == scene('  file="a.bmp";\n  color_space=2;\n  transfer_function=2;\n')
 
 
-def test_a_bitmap_nothing_uses_is_taken_as_color() -> None:
-    d = lint('BitmapBuffer lone {\n  file="x.gif";\n}\n', "VR310")
-    assert [x.message for x in d] == [MSG.format(name="lone", base="x.gif",
-                                                 state="color_space 1 (default) and gamma 1 (default)")]
+def test_a_bitmap_nothing_uses_is_not_reported() -> None:
+    assert lint('BitmapBuffer lone {\n  file="x.gif";\n}\n', "VR310") == []
 
 
 def test_color_use_through_another_texture_is_followed() -> None:

@@ -9,7 +9,7 @@ from vrtools.lint import LintConfig, lint_text
 from ..helpers import fixed, lint, where
 
 ABOVE = "a component above 1 reflects more light than arrives, which is not physically plausible"
-ONE = "a component of 1 reflects all the light in that channel, so GI bounces lose no energy and render slowly"
+ONE = "pure white reflects all the light, so GI bounces lose no energy and render slowly"
 NEAR = "all components above 0.9 make GI bounce light many times and render slowly; the guide's example uses 0.88"
 
 TEXT = ("BRDFVRayMtl hot {\n  diffuse=Color(1.2, 0.5, 0.5);\n}\n"
@@ -29,7 +29,7 @@ def test_energy_gain_full_and_near_white() -> None:
         f"'lambert.color' is not set (default Color(1, 1, 1)): {ONE}",
         f"'maya.color_tex' is AColor(0.93, 0.93, 0.93, 1): {NEAR}",
     ]
-    assert [x.severity.value for x in d] == ["error", "warning", "warning", "warning", "warning"]
+    assert [x.severity.value for x in d] == ["warning"] * 5      # V-Ray renders an energy gain: not an error
     assert all(x.fix is None for x in d)
     assert fixed(TEXT, "VR602", unsafe=True) == TEXT
 
@@ -48,7 +48,16 @@ def test_the_layers_above_diffuse_take_their_share_first() -> None:
     assert lint(glass, "VR602") == lint(mirrorish, "VR602") == []
     # with Fresnel on the reflection is weak head-on, so it is not counted
     fresnel = mirrorish.replace("\n}", "\n  fresnel=1;\n}")
-    assert [x.message for x in lint(fresnel, "VR602")] == [f"'m.diffuse' is Color(1, 0.6, 0.7): {ONE}"]
+    assert lint(fresnel, "VR602") == []                   # a saturated colour is not near white
+    white = fresnel.replace("Color(1, 0.6, 0.7)", "Color(1, 1, 1)")
+    assert [x.message for x in lint(white, "VR602")] == [f"'m.diffuse' is Color(1, 1, 1): {ONE}"]
+
+
+def test_a_saturated_wire_colour_and_an_unused_material_are_not_reported() -> None:
+    assert lint("BRDFDiffuse red {\n  color=Color(1, 0, 0);\n}\n", "VR602") == []
+    unused = ("BRDFDiffuse white {\n  color=Color(1, 1, 1);\n}\nBRDFDiffuse grey {\n  color=Color(0.5, 0.5, 0.5);\n}\n"
+              "MtlSingleBRDF m {\n  brdf=grey;\n}\nNode n {\n  material=m;\n}\n")
+    assert lint(unused, "VR602") == []                    # VR204 reports 'white' once
 
 
 @pytest.mark.parametrize("text", [

@@ -28,37 +28,18 @@ up by name, may still use it).
 
 from __future__ import annotations
 
-from functools import lru_cache
 from typing import Iterator
 
 from ...diagnostics import Severity
 from ...parse.scene import Plugin
-from ...schema import spec as schema_spec
-from ...schema.overlay import GEOMETRY_SOURCES
 from ..context import LintContext
 from ..rule import Finding, Fix, rule
-
-#: Categories whose plugins exist only as inputs of others, and how messages name them.
-INPUT_CATEGORIES = {"TEXTURE": "texture", "BRDF": "BRDF", "MATERIAL": "material", "UVWGEN": "UVW generator"}
-#: Geometry sources that are top-level nevertheless (guide 4.3 for the instancers; our reading of
-#: the decal and clipper plugins, which have their own transform and no Node slot takes them).
-TOP_LEVEL_GEOMETRY = frozenset({"Instancer", "Instancer2", "VRayDecal", "VRayClipper"})
-#: Kinds only a Node uses (directly or through other inputs): not checked in a file without Nodes.
-OBJECT_KINDS = frozenset({"material", "BRDF", "geometry source"})
+from ._usage import kind_of_type, unused_plugins
 
 
 def kind(ctx: LintContext, plugin: Plugin) -> str | None:
     """What an input-only plugin is ("texture", "geometry source", ...), or None for top-level ones."""
     return kind_of_type(plugin.type)
-
-
-@lru_cache(maxsize=None)
-def kind_of_type(type_name: str) -> str | None:
-    """:func:`kind` for a plugin type (it depends on nothing else)."""
-    if type_name in GEOMETRY_SOURCES and type_name not in TOP_LEVEL_GEOMETRY:
-        return "geometry source"
-    spec = schema_spec(type_name)
-    return INPUT_CATEGORIES.get(spec.category) if spec is not None else None
 
 
 def _remove(ctx: LintContext, plugin: Plugin) -> Fix:
@@ -69,28 +50,7 @@ def _remove(ctx: LintContext, plugin: Plugin) -> Fix:
 @rule("VR204", "orphan-plugin", Severity.INFO,
       "a texture, BRDF, material, UVW generator or geometry source nothing uses", fix="unsafe")
 def check(ctx: LintContext) -> Iterator[Finding]:
-    plugins = ctx.plugins()
-    kinds = {id(p): kind(ctx, p) for p in plugins}
-    roots = [p for p in plugins if kinds[id(p)] is None]
-    if not roots:
-        return  # a library fragment: its plugins are used by the file that includes it
-    has_nodes = any(p.type == "Node" for p in roots)
-    # reachability from the top-level plugins
-    refs: dict[int, set[str]] = {}
-    reached: set[int] = set()
-    stack = list(roots)
-    while stack:
-        p = stack.pop()
-        if id(p) in reached:
-            continue
-        reached.add(id(p))
-        refs[id(p)] = ctx.outgoing(p) - {p.label}
-        for name in refs[id(p)]:
-            target = ctx.scene.get(name)
-            if target is not None and id(target) not in reached:
-                stack.append(target)
-    orphans = [p for p in plugins if id(p) not in reached
-               and (has_nodes or kinds[id(p)] not in OBJECT_KINDS)]
+    orphans = unused_plugins(ctx)
     if not orphans:
         return
     users: dict[str, list[str]] = {}
@@ -104,4 +64,4 @@ def check(ctx: LintContext) -> Iterator[Finding]:
             why = f"only the unused {listed} {'refers' if len(who) == 1 else 'refer'} to it"
         else:
             why = "no plugin refers to it"
-        yield ctx.finding(f"{kinds[id(p)]} '{p.label}' ({p.type}) is not used: {why}", p, fix=_remove(ctx, p))
+        yield ctx.finding(f"{kind_of_type(p.type)} '{p.label}' ({p.type}) is not used: {why}", p, fix=_remove(ctx, p))

@@ -1,23 +1,22 @@
 """VR304 color-mapping-not-linear: SettingsColorMapping is not set up for linear workflow.
 
-Finds, one finding per parameter, ``SettingsColorMapping.gamma`` other than 2.2 (including a
-``gamma`` left out, whose plugin default is 1), ``adaptation_only`` other than 2 (default 0)
-and ``linearWorkflow`` 1. The recommended values come from the schema overlay (``RECOMMENDED``).
-A renderable scene (one with a ``RenderView``) without any ``SettingsColorMapping`` renders
-with the plugin defaults (gamma 1, adaptation_only 0); that is reported once, at the first
-RenderView, since V-Ray's exporters always write this plugin and a missing one means the scene
-was built by hand with the legacy defaults. A file without a RenderView (a materials library,
-an include) is not checked for the missing plugin.
+Finds each ``SettingsColorMapping`` whose ``type``, ``dark_mult``, ``bright_mult``, ``gamma``,
+``adaptation_only`` or ``linearWorkflow`` differ from the guide's values for new scenes (type 6,
+multipliers 1, gamma 2.2, adaptation_only 2, linearWorkflow 0; left-out parameters count with
+their plugin defaults: type 0, gamma 1, adaptation_only 0): one finding per plugin, listing every
+difference. Silent when the output is provably linear (type 0 with both multipliers 1, gamma 1 or
+``adaptation_only=2``, ``linearWorkflow`` 0: nothing is mapped, the image is the linear render).
+The recommended values come from the schema overlay (``RECOMMENDED``). A scene without any
+``SettingsColorMapping`` renders with the plugin defaults, which map nothing: not reported.
 
 Why: "In order for V-Ray to perform mathematically correct calculations, input and output color
-data should be linear", converted for display only (guide 6.8.1), which needs these three
-parameters at the values of guide 6.8: ``adaptation_only=2`` applies the color mapping without
-baking the gamma into the image, and ``linearWorkflow`` exists only for old scenes "and should
-not be set to 1, despite its misleading name".
+data should be linear", converted for display only (guide 6.8.1), with the values of guide 6.8:
+``adaptation_only=2`` applies the color mapping without baking the gamma into the image, and
+``linearWorkflow`` exists only for old scenes "and should not be set to 1, despite its
+misleading name". A dark/bright multiplier other than 1 rescales the image.
 
-Example: ``SettingsColorMapping { gamma=1; adaptation_only=0; }``.
-Fix: set ``gamma=2.2``, ``adaptation_only=2`` and ``linearWorkflow=0`` (unsafe fixes: the image
-looks different); add a ``SettingsColorMapping`` with these values when the scene has none.
+Example: ``SettingsColorMapping { gamma=1.8; adaptation_only=0; }``.
+Fix: set every listed parameter to the guide's value (one unsafe fix: the image looks different).
 """
 
 from __future__ import annotations
@@ -26,34 +25,61 @@ from typing import Iterator
 
 from ...diagnostics import Severity
 from ..context import LintContext
-from ..rule import Finding, rule
-from ._settings import is_ref, numbers, recommendation, settings, shown
+from ...parse.scene import Plugin
+from ..rule import Finding, Fix, rule
+from ._settings import is_ref, numbers, recommendation, shown
 
 PLUGIN = "SettingsColorMapping"
-PARAMS = ("gamma", "adaptation_only", "linearWorkflow")
+#: The parameters compared with the guide, in the order messages list them.
+PARAMS = ("type", "dark_mult", "bright_mult", "gamma", "adaptation_only", "linearWorkflow")
+LINEAR_TYPE = 0
+
+
+def _single(ctx: LintContext, p: Plugin, param: str) -> float | None:
+    """The parameter's value when it is one plain number (the schema default when left out);
+    None when animated differently over time or textured."""
+    value = ctx.value(p, param)
+    if is_ref(value):
+        return None
+    values = set(numbers(value))
+    return values.pop() if len(values) == 1 else None
+
+
+def provably_linear(v: dict[str, float | None]) -> bool:
+    """Nothing is mapped: a linear type, unit multipliers, no gamma baked in, no legacy workflow."""
+    return (v["type"] == LINEAR_TYPE and v["dark_mult"] == 1 and v["bright_mult"] == 1
+            and (v["gamma"] == 1 or v["adaptation_only"] == 2) and v["linearWorkflow"] == 0)
+
+
+def _target(param: str) -> float | int:
+    r = recommendation(PLUGIN, param)
+    return r.value if param in ("gamma", "dark_mult", "bright_mult") else int(r.value)  # type: ignore[arg-type]
 
 
 @rule("VR304", "color-mapping-not-linear", Severity.WARNING,
       "SettingsColorMapping is not set up for linear workflow", fix="unsafe")
 def check(ctx: LintContext) -> Iterator[Finding]:
-    found, absent_at = settings(ctx, PLUGIN)
-    if absent_at is not None:
-        spec = ctx.spec(PLUGIN)
-        bad = [(param, spec.params[param].default, recommendation(PLUGIN, param))  # type: ignore[union-attr]
-               for param in PARAMS]
-        bad = [(param, d, r) for param, d, r in bad if not r.accepts(d)]
-        if bad:
-            defaults = ", ".join(f"{param} {d:g}" for param, d, _ in bad)
-            wanted = ", ".join(f"{param}={r.describe()}" for param, _, r in bad)
-            yield ctx.finding(f"no '{PLUGIN}' in the scene, so its defaults apply ({defaults}): the guide "
-                              f"recommends {wanted} for linear workflow", loc=absent_at)
-    for p in found:
-        for param in PARAMS:
-            r = recommendation(PLUGIN, param)
-            value = ctx.value(p, param)
-            if is_ref(value) or all(r.accepts(v) for v in numbers(value)):
-                continue
-            target = r.value if param == "gamma" else int(r.value)  # type: ignore[arg-type]
-            yield ctx.finding(f"'{PLUGIN}.{param}' {shown(p, param)}: the guide recommends "
-                              f"{r.describe()} for linear workflow", p, param,
-                              fix=ctx.set_fix(p, param, target, safe=False))
+    for p in ctx.plugins(PLUGIN):
+        values = {param: _single(ctx, p, param) for param in PARAMS}
+        if all(v is not None for v in values.values()) and provably_linear(values):
+            continue
+        bad = [param for param in PARAMS if values[param] is not None
+               and not recommendation(PLUGIN, param).accepts(values[param])]
+        if not bad:
+            continue
+        listed = ", ".join(f"'{param}' {shown(p, param)[3:]} (guide: {recommendation(PLUGIN, param).describe()})"
+                           for param in bad)
+        where = next((param for param in bad if param in p), None)
+        yield ctx.finding(f"'{PLUGIN}' differs from the guide's linear-workflow values: {listed}", p, where,
+                          fix=_set_fix(p, bad))
+
+
+def _set_fix(p: Plugin, params: list[str]) -> Fix:
+    targets = {param: _target(param) for param in params}
+
+    def apply() -> None:
+        for param, value in targets.items():
+            p[param] = value
+    text = ", ".join(f"{param}={value:g}" for param, value in targets.items())
+    return Fix(f"set {p.label} {text}", apply, safe=False, plugin=p, value=text)
+

@@ -31,6 +31,7 @@ from ..context import LintContext
 from ..rule import Finding, rule
 from ...parse.values import key_values as keys
 from ._settings import is_ref, numbers, settings, show, shown, what
+from ._usage import is_unused
 
 PLUGIN, PARAM = "SettingsDMCSampler", "use_local_subdivs"
 NOT_SAMPLING = frozenset({"photonSubdivs", "causticSubdivs", "flake_bin_subdivs", "tex_subdivs"})
@@ -50,8 +51,8 @@ def sampling_subdivs(plugin_type: str) -> frozenset[str]:
 def overrides(ctx: LintContext) -> Iterator[Finding]:
     for p in ctx.plugins():
         wanted = sampling_subdivs(p.type)
-        if not wanted:
-            continue
+        if not wanted or is_unused(ctx, p) or any(v == 0 for v in numbers(ctx.stored(p, "enabled", 1))):
+            continue                    # unused (VR204's finding) or a light switched off: nothing samples it
         params = ctx.spec(p).params  # type: ignore[union-attr]  (a type with such parameters is known)
         changed = []
         for name in p.names():

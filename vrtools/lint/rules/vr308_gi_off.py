@@ -19,7 +19,7 @@ from typing import Iterator
 
 from ...diagnostics import Severity
 from ..context import LintContext
-from ..rule import Finding, rule
+from ..rule import Finding, Fix, rule
 from ._settings import is_ref, numbers, settings, shown
 
 PLUGIN, PARAM = "SettingsGI", "on"
@@ -30,10 +30,21 @@ def check(ctx: LintContext) -> Iterator[Finding]:
     found, absent_at = settings(ctx, PLUGIN)
     if absent_at is not None:
         yield ctx.finding(f"no '{PLUGIN}' in the scene, so global illumination is off (the default): the guide "
-                          f"says any photorealistic render needs GI", loc=absent_at)
+                          f"says any photorealistic render needs GI", loc=absent_at, fix=_add_fix(ctx))
     for p in found:
         value = ctx.value(p, PARAM)
         if is_ref(value) or all(numbers(value)):
             continue
         yield ctx.finding(f"'{PLUGIN}.{PARAM}' {shown(p, PARAM)}, so global illumination is off: the guide says "
                           f"any photorealistic render needs GI", p, PARAM, fix=ctx.set_fix(p, PARAM, 1, safe=False))
+
+
+def _add_fix(ctx: LintContext) -> Fix:
+    """Add ``SettingsGI { on=1; }`` (a unique name) to the root file."""
+    name = "settingsGI"
+    while name in ctx.scene:
+        name += "_"
+
+    def apply() -> None:
+        ctx.scene.add(PLUGIN, name, {PARAM: 1})
+    return Fix(f"add {PLUGIN} {name} with {PARAM}=1", apply, safe=False)

@@ -18,8 +18,8 @@ texture renders washed out and the lighting computed with it is wrong (guide 6.8
 color_space=2, sRGB decoding is performed").
 
 Example: ``BitmapBuffer b { file="wood.jpg"; }`` (defaults: color_space 1, gamma 1).
-Fix: set ``color_space=2`` (unsafe fix: the texture looks different; when the file writes
-``transfer_function``, that is set to 2 instead).
+Fix: set ``transfer_function=2`` (sRGB), the parameter current V-Ray reads first (unsafe fix: the
+texture looks different). A bitmap that nothing uses is not reported (it renders nowhere).
 """
 
 from __future__ import annotations
@@ -31,10 +31,11 @@ from ...diagnostics import Severity
 from ...parse.decode import references
 from ...parse.scene import Plugin
 from ...parse.values import first_key
-from ...vray.bitmap import GAMMA, MODES, SRGB, decoding, transfer_parameter
+from ...vray.bitmap import GAMMA, MODES, SRGB, TRANSFER_FUNCTION, decoding, transfer_parameter
 from ..context import LintContext
 from ..rule import Finding, rule
 from ._settings import is_ref, number, numbers
+from ._usage import is_unused
 
 EIGHT_BIT = (".png", ".jpg", ".jpeg", ".jpe", ".tga", ".bmp", ".gif")
 #: parameter -> its modes that decode an 8-bit (integer) image as sRGB (transfer_function's auto too)
@@ -129,11 +130,11 @@ def check(ctx: LintContext) -> Iterator[Finding]:
             continue
         if graph is None:
             graph = users(ctx)
-        if not colour_use(ctx, graph, p.label, {p.label}):
+        if not graph.get(p.label) or is_unused(ctx, p) or not colour_use(ctx, graph, p.label, {p.label}):
             continue
         param, where, described = state
         base = path.replace("\\", "/").rsplit("/", 1)[-1]
         yield ctx.finding(f"'{p.label}' reads the 8-bit image '{base}' with {' and '.join(described)}, so its "
                           f"colors are not decoded to linear: the guide says to use color_space=2 (sRGB) or "
                           f"color_space=1 with gamma=0.4545", p, where or None,
-                          fix=ctx.set_fix(p, param, SRGB, safe=False))
+                          fix=ctx.set_fix(p, TRANSFER_FUNCTION, SRGB, safe=False))

@@ -21,6 +21,7 @@ from ..context import LintContext
 from ..rule import Finding, rule
 from ...parse.values import key_values as keys
 from ._settings import is_ref, numbers, recommendation, rgb, show, shown
+from ._usage import is_unused
 
 PLUGIN = "BRDFVRayMtl"
 
@@ -36,6 +37,8 @@ def reflects(value: object) -> bool:
 def check(ctx: LintContext) -> Iterator[Finding]:
     wanted = recommendation(PLUGIN, "fresnel")
     for p in ctx.plugins(PLUGIN):
+        if is_unused(ctx, p):
+            continue                    # VR204 reports it: one cause, one finding
         reflect = ctx.value(p, "reflect")
         fresnel = ctx.value(p, "fresnel")
         if is_ref(fresnel) or not reflects(reflect) or all(wanted.accepts(v) for v in numbers(fresnel)):

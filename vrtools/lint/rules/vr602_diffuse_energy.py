@@ -34,6 +34,7 @@ from ...parse.scene import Plugin
 from ..context import LintContext
 from ..rule import Finding, rule
 from ._settings import is_ref, numbers, rgb, shown
+from ._usage import is_unused
 from ...parse.values import key_values as keys
 
 
@@ -60,6 +61,8 @@ def slot(p: Plugin) -> str:
 def check(ctx: LintContext) -> Iterator[Finding]:
     near = float(np.float32(ctx.options.get("near_white", 0.9)))
     for p in ctx.plugins("BRDFVRayMtl", "BRDFDiffuse"):
+        if is_unused(ctx, p):
+            continue                    # VR204 reports it: one cause, one finding
         param = slot(p)
         value = ctx.value(p, param)
         if is_ref(value):
@@ -68,16 +71,13 @@ def check(ctx: LintContext) -> Iterator[Finding]:
         if p.type == "BRDFVRayMtl" and colors:
             share = passed(ctx, p)
             colors = [tuple(float(x) for x in np.array(c) * share) for c in colors]
-        severity = None
         if any(max(c) > 1 for c in colors):
             why = "a component above 1 reflects more light than arrives, which is not physically plausible"
-            severity = Severity.ERROR
-        elif any(max(c) >= 1 for c in colors):
-            why = ("a component of 1 reflects all the light in that channel, so GI bounces lose no energy "
-                   "and render slowly")
+        elif any(min(c) >= 1 for c in colors):
+            why = "pure white reflects all the light, so GI bounces lose no energy and render slowly"
         elif any(min(c) > near for c in colors):
             why = (f"all components above {near:g} make GI bounce light many times and render slowly; the "
                    f"guide's example uses 0.88")
         else:
-            continue
-        yield ctx.finding(f"'{p.label}.{param}' {shown(p, param)}: {why}", p, param, severity=severity)
+            continue                    # a saturated colour (pure red) absorbs the other channels: not slow
+        yield ctx.finding(f"'{p.label}.{param}' {shown(p, param)}: {why}", p, param)
