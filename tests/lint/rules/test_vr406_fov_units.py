@@ -73,3 +73,13 @@ def test_animated_fov_is_checked_at_every_key() -> None:
     assert d[0].message == ("'RenderView.fov' is 50 at time 10: above 2*pi, so it looks like degrees; "
                             "expected radians (0.872665 for 50 degrees)")
     assert d[0].fix is None
+
+
+def test_settings_camera_fov_beside_a_render_view_fov_is_information() -> None:
+    # V-Ray for SketchUp writes SettingsCamera fov=2*pi with type 0; the perspective camera renders
+    # with RenderView.fov, so the SettingsCamera value is not what renders
+    text = "SettingsCamera c {\n  type=0;\n  fov=6.283185;\n}\nRenderView v {\n  fov=0.957709;\n}\n"
+    (d,) = lint(text, "VR406")
+    assert d.severity.value == "info" and "renders with 'RenderView.fov'" in d.message
+    (d,) = lint(text.replace("  fov=0.957709;\n", ""), "VR406")
+    assert d.severity.value == "error"
