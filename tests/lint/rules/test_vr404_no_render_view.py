@@ -45,3 +45,9 @@ def test_reported_at_the_root_file_when_the_parts_are_included(tmp_path: Path) -
     # an include that cannot be read may hold the camera
     root.write_text('SettingsGI {\n}\n#include "nodes.vrscene"\n#include "lost.vrscene"\n')
     assert lint_file(str(root), LintConfig(select=["VR404"])).diagnostics == []
+
+
+def test_a_missing_render_view_is_a_warning_not_an_error() -> None:
+    # V-Ray renders from a default view; the Blender exporter's preview scene gets its camera from Blender
+    (d,) = lint("Node n {\n}\nSettingsOutput o {\n}\n", "VR404")
+    assert d.severity.value == "warning"
