@@ -12,6 +12,7 @@ from typing import Any, Callable
 
 import click
 
+from .signals import Terminated, raise_on_termination
 from .version import __version__
 from .parse import VrsceneError, load
 from .parse.parser import parse_document
@@ -46,6 +47,9 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
         except KeyboardInterrupt:
             click.echo("vrtool: interrupted", err=True)
             sys.exit(130)
+        except Terminated as stop:      # SIGTERM/SIGHUP (see run): cleanups have run on the way here
+            click.echo(f"vrtool: stopped by {stop.name}", err=True)
+            sys.exit(stop.exit_code)
         except Exception as err:  # pragma: no cover - a bug; say so plainly
             if os.environ.get("VRTOOL_DEBUG"):
                 raise
@@ -619,5 +623,12 @@ def _same_as_disk(doc: Any) -> bool:
     return doc.path is None or emit_document(doc) == read_text(doc.path)
 
 
-if __name__ == "__main__":  # pragma: no cover
+def run() -> None:
+    """The ``vrtool`` program: termination signals unwind like Ctrl-C (temporary files are
+    removed), then the command group runs."""
+    raise_on_termination()
     main()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    run()
