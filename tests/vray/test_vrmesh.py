@@ -772,3 +772,31 @@ def test_streamed_file_equals_the_encoded_bytes_and_reports_voxels(tmp_path: Pat
     for fi, n in enumerate(per_frame):
         expected += [("voxels", k, n) for k in range(1, n + 1)] + [("preview", fi + 1, 2)]
     assert seen == expected
+
+
+def _relisted(data: bytes, times: int) -> bytes:
+    """The file with a new lookup table listing its first voxel ``times`` times (one frame)."""
+    from vrtools.vray.vrmesh import format as fmt
+    _, version, table = fmt.HEADER.unpack_from(data, 0)
+    entry = data[table + 4:table + 4 + fmt.VOXEL_ENTRY.size]
+    new_table = len(data)
+    out = bytearray(data) + fmt.U32.pack(times) + entry * times + fmt.U32.pack(0)
+    fmt.HEADER.pack_into(out, 0, fmt.MAGIC, version, new_table)
+    return bytes(out)
+
+
+def test_a_voxel_listed_many_times_is_decoded_once() -> None:
+    data = encode_vrmesh([grid_mesh(60)])[0]
+    vf = parse_vrmesh(_relisted(data, 40))
+    voxels = vf.frames[0].voxels
+    assert len(voxels) == 40 and all(v.channels is voxels[0].channels for v in voxels)
+
+
+def test_the_inflate_budget_counts_every_channel_of_a_file() -> None:
+    from vrtools.vray.vrmesh.reader import InflateBudget
+    budget = InflateBudget(100)
+    budget.take(60, "at byte 1: a", "f.vrmesh")
+    with pytest.raises(MeshError, match="at byte 2: b: the file's channels would inflate to more than 100 bytes"):
+        budget.take(41, "at byte 2: b", "f.vrmesh")
+    budget.take(40, "at byte 3: c", "f.vrmesh")        # exactly what is left
+    assert budget.remaining == 0

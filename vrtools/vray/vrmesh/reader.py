@@ -250,6 +250,8 @@ def parse_vrmesh(data: bytes, *, path: str | None = None, verify: bool = True) -
         raise MeshError(f"at byte 11: the lookup table offset {table} is outside the file "
                         f"(expected {HEADER_SIZE}..{size - 4})", path)
     frames: list[VrmeshFrame] = []
+    shared: dict[int, list[VrmeshChannel]] = {}       # voxel offset -> its channels, decoded once
+    budget = InflateBudget(MAX_ZLIB_RATIO * size + (1 << 20))
     pos = table
     while True:
         if pos + 4 > size:
@@ -266,7 +268,9 @@ def parse_vrmesh(data: bytes, *, path: str | None = None, verify: bool = True) -
             entry = pos + i * VOXEL_ENTRY.size
             offset, *box, flags = VOXEL_ENTRY.unpack_from(data, entry)
             bbox = np.array(box, dtype=np.float32).reshape(2, 3)
-            channels = _read_channels(data, offset, entry, len(frames), i, path)
+            channels = shared.get(offset)
+            if channels is None:
+                channels = shared[offset] = _read_channels(data, offset, entry, len(frames), i, path, budget)
             voxels.append(VrmeshVoxel(i, len(frames), offset, bbox, flags, channels))
         pos += count * VOXEL_ENTRY.size
         frames.append(VrmeshFrame(len(frames), voxels))
@@ -282,8 +286,24 @@ def parse_vrmesh(data: bytes, *, path: str | None = None, verify: bool = True) -
     return vf
 
 
+class InflateBudget:
+    """What one file's compressed channels may inflate to in all: no real file exceeds the zlib
+    ratio times its own size, so a voxel table that points many voxels at overlapping streams is
+    refused instead of inflating them over and over."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self.remaining = limit
+
+    def take(self, n: int, where: str, path: str | None) -> None:
+        if n > self.remaining:
+            raise MeshError(f"{where}: the file's channels would inflate to more than {self.limit} bytes in all "
+                            f"({MAX_ZLIB_RATIO}x the file's size): a crafted or corrupt voxel table", path)
+        self.remaining -= n
+
+
 def _read_channels(data: bytes, offset: int, entry: int, frame: int, index: int,
-                   path: str | None) -> list[VrmeshChannel]:
+                   path: str | None, budget: InflateBudget | None = None) -> list[VrmeshChannel]:
     size = len(data)
     where = f"voxel {index} of frame {frame}"
     if not HEADER_SIZE <= offset <= size - 4:
@@ -317,6 +337,8 @@ def _read_channels(data: bytes, offset: int, entry: int, frame: int, index: int,
             if expected > csize * MAX_ZLIB_RATIO + 64:
                 raise MeshError(f"at byte {hpos}: {label}: {count} elements of {esize} bytes cannot come from "
                                 f"{csize} compressed bytes", path)
+            if budget is not None:
+                budget.take(expected, f"at byte {hpos}: {label}", path)
             raw = _inflate(data[pos:pos + csize], expected, f"at byte {pos}: {label}", path)
             pos += csize
         else:
