@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import secrets
 import shutil
+import stat
 import tempfile
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -230,3 +231,20 @@ def write_files(files: Sequence[tuple[str | os.PathLike[str], bytes]]) -> None:
             s.kept = None
     for folder in dict.fromkeys(os.path.dirname(s.target) for s in staged):
         _sync_folder(folder)
+
+
+def not_a_regular_file(path: str | os.PathLike[str]) -> str | None:
+    """Why ``path`` must not be read as an input file, or None when it may: a folder, or a FIFO,
+    device or socket (``/dev/zero`` would fill memory, a FIFO would block forever). Asked before
+    opening; a missing file is None here (opening it says so)."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return None
+    if stat.S_ISDIR(mode):
+        return "is a folder, not a file"
+    if not stat.S_ISREG(mode):
+        kind = "a FIFO" if stat.S_ISFIFO(mode) else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) \
+            else "a socket" if stat.S_ISSOCK(mode) else "not a regular file"
+        return f"is {kind}, not a regular file"
+    return None
