@@ -47,19 +47,22 @@ RENDERABLE = [p for p in FILES if _renderable(p)] if FILES else []
 
 
 def test_render_every_scene_with_a_camera(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from vrtools.render import cli_render
+    from vrtools.render import render_file, write_outputs
     import OpenImageIO as oiio
     assert len(RENDERABLE) >= 4
     counts: collections.Counter[str] = collections.Counter()
     means = {}
     for path in RENDERABLE:
         out = tmp_path / f"{path.stem}.exr"
-        summary = cli_render(str(path), str(out), spp=2, width=48, seed=1, quiet=True)
+        result = render_file(str(path), spp=2, width=48, seed=1)
+        write_outputs(result, [str(out)])
+        summary = result.summary
         pixels = np.asarray(oiio.ImageBuf(str(out)).get_pixels(oiio.FLOAT))[..., :3]
         assert np.isfinite(pixels).all() and summary.nonfinite == 0, path
         means[path.name] = float(pixels.mean())
         for w in summary.warnings:
-            counts[w.split(":")[0].split()[0]] += 1
+            assert w.code.startswith("VRR") and w.message, w
+            counts[w.message.split(":")[0].split()[0]] += 1
     with capsys.disabled():
         print("\nrender warnings by plugin type:", dict(sorted(counts.items())))
         print("image means:", {k: round(v, 4) for k, v in sorted(means.items())})

@@ -114,7 +114,7 @@ def run_demo(folder: str | None = None, *, spp: int = 16, width: int = 320, heig
     from .lint import LintConfig, lint_file
     from .lint.report import text as lint_text
     from .parse import dump
-    from .render import cli_render
+    from .render import render_file, write_outputs
     out = Path(folder or "vrtool_demo").resolve()
     out.mkdir(parents=True, exist_ok=True)
     result = DemoResult(str(out))
@@ -137,8 +137,9 @@ def run_demo(folder: str | None = None, *, spp: int = 16, width: int = 320, heig
     for line in result.lint_lines:
         echo(f"             {line}")
     png, exr = out / "demo.png", out / "demo.exr"
-    summary = cli_render(str(scene_path), [str(png), str(exr)], spp=spp, seed=1, quiet=True)
+    render = render_file(str(scene_path), spp=spp, seed=1)
+    write_outputs(render, [str(png), str(exr)])
     result.files["png"], result.files["exr"] = str(png), str(exr)
-    echo(f"5. render    {summary.line()}")
+    echo(f"5. render    {render.summary.line()}")
     echo(f"done in {time.perf_counter() - t0:.1f} s; files in {out}")
     return result

@@ -46,6 +46,22 @@ def plane(half: float = 50.0) -> tuple[np.ndarray, np.ndarray]:
     return v, np.array([0, 1, 2, 0, 2, 3], np.int32)
 
 
+def floor(n: int, w: float, cam_z: float, gi: bool = True) -> vrtools.Scene:
+    """An n x n orthographic view, ``w`` wide, from height ``cam_z`` down onto a white diffuse floor
+    (z = 0): the scene of the analytic irradiance tests (see ``stats.pixel_grid``)."""
+    s = base(n, n, gi=gi, cam=Transform(np.eye(3), (0, 0, cam_z)), ortho_width=w)
+    v, f = plane()
+    add_mesh(s, "floor", v, f, "BRDFDiffuse", {"color": color(1.0)})
+    return s
+
+
+def lit_floor(light_type: str, params: dict[str, Any], h: float, n: int = 32, w: float = 4.0) -> vrtools.Scene:
+    """:func:`floor` seen from 3 ``h`` with one light ``L`` of ``light_type``."""
+    s = floor(n, w, 3 * h)
+    s.add(light_type, "L", params)
+    return s
+
+
 def add_quad(s: vrtools.Scene, material: str, *, name: str = "n", geom: str = "g") -> None:
     """A 2 x 2 square in the z=0 plane (``plane(1.0)``) as GeomStaticMesh ``geom`` under Node
     ``name`` with the material plugin ``material``."""

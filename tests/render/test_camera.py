@@ -71,7 +71,7 @@ def test_cube_6x1_faces_and_90_degree_extent() -> None:
     s.add("SettingsCamera", "sc", {"type": 10})
     cs = compile_scene(s)
     c = cs.camera
-    assert any("cube 6x1 face order" in m for m in cs.warnings.items)
+    assert any("cube 6x1 face order" in m for m in cs.warnings.messages)
     _, d = rays_at(c, np.arange(6) * 16 + 8.0, 8.0)
     np.testing.assert_allclose(d, [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]],
                                atol=1e-12)
@@ -109,7 +109,7 @@ def test_domemaster_outside_the_circle_is_black() -> None:
     s.add("DomemasterStereo", "lens", {"camera": 0, "fov_angle": 180.0})
     s.add("LightDome", "dome", {"color": Color(1, 1, 1), "dome_spherical": 1})
     cs = compile_scene(s)
-    assert not any("not a plugin vrtools knows" in m for m in cs.warnings.items)
+    assert not any("not a plugin vrtools knows" in m for m in cs.warnings.messages)
     img = render_compiled(cs, spp=1).image
     assert img[0, 0].max() == 0 and img[8, 8].min() == pytest.approx(1.0)
 
@@ -264,7 +264,7 @@ def test_other_types_warn_and_named_camera() -> None:
     s.add("SettingsCamera", "sc", {"type": 5})
     s.add("RenderView", "cam2", {"transform": Transform(np.eye(3), (1, 2, 3)), "fov": 0.5})
     cs = compile_scene(s, camera="cam2")
-    assert any("type 5 rendered as a pinhole" in m for m in cs.warnings.items)
+    assert any("type 5 rendered as a pinhole" in m for m in cs.warnings.messages)
     assert cs.camera.projection == "pinhole" and cs.camera.fov == 0.5
     np.testing.assert_allclose(cs.camera.origin + cs.center, [1, 2, 3])
     with pytest.raises(ValueError):
@@ -278,7 +278,7 @@ def test_corpus_lens_shader_scenes_render(name: str) -> None:
     scene = vrtools.load(str(CORPUS / f"{name}.vrscene"))
     cs = compile_scene(scene, width=24, base_dir=str(CORPUS))
     assert cs.camera.projection == ("domemaster" if name.startswith("Dome") else "latlong")
-    assert not any("not a plugin vrtools knows" in m for m in cs.warnings.items)
+    assert not any("not a plugin vrtools knows" in m for m in cs.warnings.messages)
     res = render_compiled(cs, spp=2)
     lum = res.image.mean(axis=2)
     hit = res.aovs["depth"][..., 0] > 0

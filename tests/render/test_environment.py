@@ -14,8 +14,7 @@ from vrtools.render.environment import dir_to_uv, image_environment, uv_to_dir
 from vrtools.render.sky import LUMENS_PER_UNIT, Sky, SunParams, sun_normal_irradiance
 
 from .scenes import add_mesh, base, color, furnace
-
-Z = 4.5
+from .stats import Z, chi2_crit
 CORPUS = "/work/shared/corpus/vrscene/domemaster"
 
 
@@ -27,11 +26,6 @@ def _sphere_grid(n_theta: int, n_phi: int) -> tuple[np.ndarray, np.ndarray]:
     d = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1).reshape(-1, 3)
     dw = (np.sin(t) * (np.pi / n_theta) * (2 * np.pi / n_phi)).reshape(-1)
     return d, dw
-
-
-def _chi2_crit(k: int, z: float = 3.72) -> float:
-    """Wilson-Hilferty upper quantile of chi-square with k dof (z = 3.72: p ~ 1e-4)."""
-    return k * (1 - 2 / (9 * k) + z * np.sqrt(2 / (9 * k))) ** 3
 
 
 def _table(h: int = 8, w: int = 16, seed: int = 0) -> np.ndarray:
@@ -83,7 +77,7 @@ def test_sample_histogram_chi_square_and_pdf_consistency():
     expected = n * np.bincount(cd, weights=env.pdf(d) * dw, minlength=h * w)
     big = expected > 5
     chi2 = float((((obs - expected) ** 2)[big] / expected[big]).sum())
-    assert chi2 < _chi2_crit(int(big.sum()) - 1), chi2
+    assert chi2 < chi2_crit(int(big.sum()) - 1), chi2
     assert obs[w:2 * w].sum() < 1e-2 * n          # the black row gets only the small floor
 
 
@@ -230,7 +224,7 @@ def test_sunlight_on_plane_matches_irradiance():
     res = render_scene(s, spp=4, seed=0)
     e = sun_normal_irradiance(_sun(90.0, intensity_multiplier=0.01))
     np.testing.assert_allclose(res.image.mean(axis=(0, 1)), 0.5 / np.pi * e, rtol=1e-4)
-    assert not any("SunLight" in x and "approximated as a directional" in x for x in res.summary.warnings)
+    assert not any("SunLight" in x and "approximated as a directional" in x for x in res.compiled.warnings.messages)
 
 
 @pytest.mark.skipif(not os.path.isdir(CORPUS), reason="corpus not present")

@@ -51,7 +51,7 @@ def test_instancer2_three_triangles_exact():
         assert np.allclose(_world(cs)[k], want, atol=1e-9), (k, _world(cs)[k], want)
     # the three instances share one decoded mesh (same geometry), one material (the source's)
     assert len(set(cs.tri_mat.tolist())) == 1
-    assert not any("instanc" in x.lower() and "not" in x for x in cs.warnings.items), cs.warnings.items
+    assert not any("instanc" in x.lower() and "not" in x for x in cs.warnings.messages), cs.warnings.messages
 
 
 def test_time_instancing_additional_params_visibility_and_legacy_instancer():

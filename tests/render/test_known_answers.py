@@ -8,29 +8,8 @@ import pytest
 from vrtools import Color, Transform
 from vrtools.render import render_scene
 
-from .scenes import add_mesh, base, color, furnace, icosphere, plane
-
-Z = 4.5  # z-score bound for a handful of scalar checks
-
-
-def _check_mean(res, expected: float, rel_bias: float = 0.0, mask=None) -> None:
-    img, var = res.image, res.variance
-    if mask is None:
-        mask = np.ones(img.shape[:2], bool)
-    n = mask.sum()
-    mean = img[mask].mean(axis=0)
-    se = np.sqrt(var[mask].sum(axis=0)) / n
-    tol = Z * se + rel_bias * abs(expected) + 1e-9
-    assert np.all(np.abs(mean - expected) <= tol), (mean, expected, tol)
-
-
-def _check_pixels(res, expected: np.ndarray, rel_bias: float, frac: float = 0.99) -> None:
-    img, var = res.image.mean(axis=2), res.variance.mean(axis=2) / 3.0  # channel-mean variance (upper bound)
-    tol = Z * np.sqrt(np.maximum(res.variance.max(axis=2), 0)) + rel_bias * np.abs(expected) + 1e-9
-    ok = np.abs(img - expected) <= tol
-    assert ok.mean() >= frac, (ok.mean(), np.abs(img - expected).max())
-    del var
-
+from .scenes import add_mesh, base, color, furnace, icosphere, lit_floor
+from .stats import Z, check_mean, check_pixels, mean_se, pix_avg, pixel_grid, polygon_irradiance
 
 @pytest.mark.parametrize("brdf_type,brdf", [
     ("BRDFDiffuse", {"color": color(1.0)}),
@@ -48,8 +27,8 @@ def test_white_furnace_lobes(brdf_type, brdf):
     """A lossless material under a uniform dome vanishes: every pixel has the dome's radiance."""
     res = render_scene(furnace(brdf_type, brdf), spp=32, seed=1)
     assert res.summary.nonfinite == 0
-    _check_mean(res, 0.5, rel_bias=2e-3)
-    _check_pixels(res, np.full(res.image.shape[:2], 0.5), rel_bias=2e-3)
+    check_mean(res, 0.5, rel_bias=2e-3)
+    check_pixels(res, np.full(res.image.shape[:2], 0.5), rel_bias=2e-3)
 
 
 def test_glossy_ggx_furnace_loses_little_and_never_gains():
@@ -57,8 +36,7 @@ def test_glossy_ggx_furnace_loses_little_and_never_gains():
     for gloss, lo in ((0.8, 0.97), (0.5, 0.9)):
         res = render_scene(furnace("BRDFVRayMtl", {"diffuse": color(0.0), "reflect": color(1.0),
                                                    "reflect_glossiness": gloss}), spp=32, seed=2)
-        mean = res.image.mean()
-        se = np.sqrt(res.variance.sum()) / res.image.size * np.sqrt(3)
+        mean, se = mean_se(res)
         assert mean <= 0.5 + Z * se
         assert mean >= 0.5 * lo
 
@@ -70,7 +48,7 @@ def test_grey_furnace_diffuse():
     c = res.image.shape[0] // 2
     mask = np.zeros(res.image.shape[:2], bool)
     mask[c - 3:c + 3, c - 3:c + 3] = True
-    _check_mean(res, 0.5, rel_bias=2e-3, mask=mask)
+    check_mean(res, 0.5, rel_bias=2e-3, mask=mask)
 
 
 @pytest.mark.parametrize("gi,expected", [(True, 1.0), (False, 0.5)])
@@ -82,70 +60,33 @@ def test_interior_sphere_point_light(gi, expected):
     add_mesh(s, "ball", v, f, "BRDFDiffuse", {"color": color(0.5)})
     s.add("LightOmni", "pt", {"transform": Transform(np.eye(3), (0, 0, 0)), "intensity": float(np.pi)})
     res = render_scene(s, spp=24, seed=4)
-    _check_mean(res, expected, rel_bias=4e-3)
-
-
-def _plane_scene(light_type: str, params: dict, h: float, n: int = 32, w: float = 4.0):
-    s = base(n, n, gi=True, cam=Transform(np.eye(3), (0, 0, 3 * h)), ortho_width=w)
-    v, f = plane()
-    add_mesh(s, "floor", v, f, "BRDFDiffuse", {"color": color(1.0)})
-    s.add(light_type, "L", params)
-    return s
-
-
-def _pixel_grid(n: int, w: float, sub: int = 4) -> tuple[np.ndarray, np.ndarray]:
-    """World x, y of sub x sub points inside each pixel (y runs down the image)."""
-    k = (np.arange(n * sub) + 0.5) / (n * sub)
-    x = (2 * k - 1) * w / 2
-    y = (1 - 2 * k) * w / 2
-    return np.meshgrid(x, y)
-
-
-def _pix_avg(a: np.ndarray, n: int, sub: int) -> np.ndarray:
-    return a.reshape(n, sub, n, sub).mean(axis=(1, 3))
+    check_mean(res, expected, rel_bias=4e-3)
 
 
 def test_point_light_over_plane_cos_over_d2():
     h, inten, n, w = 1.0, 7.0, 32, 4.0
-    s = _plane_scene("LightOmni", {"transform": Transform(np.eye(3), (0, 0, h)), "intensity": inten}, h, n, w)
+    s = lit_floor("LightOmni", {"transform": Transform(np.eye(3), (0, 0, h)), "intensity": inten}, h, n, w)
     res = render_scene(s, spp=16, seed=5)
-    x, y = _pixel_grid(n, w)
+    x, y = pixel_grid(n, w)
     e = inten * h / (h * h + x * x + y * y) ** 1.5           # I cos / d^2
-    expected = _pix_avg(e / np.pi, n, 4)
+    expected = pix_avg(e / np.pi, n, 4)
     # delta light: only the pixel jitter varies; the variance estimate bounds it per pixel
-    _check_pixels(res, expected, rel_bias=3e-3)
-    _check_mean(res, float(expected.mean()), rel_bias=1e-3)
-
-
-def _polygon_irradiance(p: np.ndarray, corners: np.ndarray) -> np.ndarray:
-    """Lambert's formula: irradiance on an upward (+Z) receiver at points p (.., 3) from a
-    polygon of unit radiance."""
-    total = np.zeros(p.shape[:-1])
-    k = len(corners)
-    for i in range(k):
-        a = corners[i] - p
-        b = corners[(i + 1) % k] - p
-        a = a / np.linalg.norm(a, axis=-1, keepdims=True)
-        b = b / np.linalg.norm(b, axis=-1, keepdims=True)
-        c = np.cross(a, b)
-        cn = np.linalg.norm(c, axis=-1)
-        ang = np.arccos(np.clip((a * b).sum(-1), -1, 1))
-        total += ang * c[..., 2] / np.maximum(cn, 1e-300)
-    return 0.5 * np.abs(total)
+    check_pixels(res, expected, rel_bias=3e-3)
+    check_mean(res, float(expected.mean()), rel_bias=1e-3)
 
 
 @pytest.mark.parametrize("disc", [False])
 def test_rectangle_light_irradiance_analytic(disc):
     h, a, b, L, n, w = 0.7, 0.5, 0.3, 3.0, 24, 3.0
-    s = _plane_scene("LightRectangle", {"transform": Transform(np.eye(3), (0, 0, h)), "u_size": a, "v_size": b,
-                                        "intensity": L, "invisible": 1, "is_disc": int(disc)}, h, n, w)
+    s = lit_floor("LightRectangle", {"transform": Transform(np.eye(3), (0, 0, h)), "u_size": a, "v_size": b,
+                                     "intensity": L, "invisible": 1, "is_disc": int(disc)}, h, n, w)
     res = render_scene(s, spp=64, seed=6)
-    x, y = _pixel_grid(n, w)
+    x, y = pixel_grid(n, w)
     p = np.stack([x, y, np.zeros_like(x)], axis=-1)
     corners = np.array([[-a, -b, h], [a, -b, h], [a, b, h], [-a, b, h]])
-    expected = _pix_avg(L * _polygon_irradiance(p, corners) / np.pi, n, 4)
-    _check_pixels(res, expected, rel_bias=5e-3, frac=0.985)
-    _check_mean(res, float(expected.mean()), rel_bias=2e-3)
+    expected = pix_avg(L * polygon_irradiance(p, corners) / np.pi, n, 4)
+    check_pixels(res, expected, rel_bias=5e-3, frac=0.985)
+    check_mean(res, float(expected.mean()), rel_bias=2e-3)
 
 
 def test_rectangle_light_one_sided_and_visible():
@@ -165,15 +106,15 @@ def test_rectangle_light_one_sided_and_visible():
 def test_sphere_light_irradiance():
     """A sphere light of radiance L irradiates a facing point at distance d like pi L r^2 / d^2."""
     h, r, L, n, w = 2.0, 0.3, 5.0, 16, 0.2
-    s = _plane_scene("LightSphere", {"transform": Transform(np.eye(3), (0, 0, h)), "radius": r, "intensity": L,
-                                     "invisible": 1}, h, n, w)
+    s = lit_floor("LightSphere", {"transform": Transform(np.eye(3), (0, 0, h)), "radius": r, "intensity": L,
+                                  "invisible": 1}, h, n, w)
     s["cam"]["transform"] = Transform(np.eye(3), (0, 0, 1.0))
     res = render_scene(s, spp=32, seed=7)
     e = np.pi * L * r * r / (h * h)   # exact on the axis; the 0.2-wide view varies < 0.5 %
-    _check_mean(res, e / np.pi, rel_bias=5e-3)
+    check_mean(res, e / np.pi, rel_bias=5e-3)
 
 
 def test_directional_light():
-    s = _plane_scene("LightDirect", {"transform": Transform(np.eye(3), (0, 0, 1)), "intensity": 2.0}, 1.0, 8, 1.0)
+    s = lit_floor("LightDirect", {"transform": Transform(np.eye(3), (0, 0, 1)), "intensity": 2.0}, 1.0, 8, 1.0)
     res = render_scene(s, spp=2, seed=0)
     assert np.allclose(res.image, 2.0 / np.pi, rtol=1e-6)

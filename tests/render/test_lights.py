@@ -14,59 +14,8 @@ from vrtools.render import render_scene
 from vrtools.render.compile import compile_scene
 from vrtools.render.ies import parse_ies
 
-from .scenes import add_mesh, base, color, plane
-
-Z = 4.5
-
-
-def _check_mean(res, expected: float, rel_bias: float = 0.0, mask=None) -> None:
-    img, var = res.image, res.variance
-    mask = np.ones(img.shape[:2], bool) if mask is None else mask
-    n = mask.sum()
-    mean = img[mask].mean(axis=0)
-    se = np.sqrt(var[mask].sum(axis=0)) / n
-    tol = Z * se + rel_bias * abs(expected) + 1e-9
-    assert np.all(np.abs(mean - expected) <= tol), (mean, expected, tol)
-
-
-def _check_pixels(res, expected: np.ndarray, rel_bias: float, frac: float = 0.99, mask=None) -> None:
-    img = res.image.mean(axis=2)
-    tol = Z * np.sqrt(np.maximum(res.variance.max(axis=2), 0)) + rel_bias * np.abs(expected) + 1e-9
-    ok = np.abs(img - expected) <= tol
-    if mask is not None:
-        ok = ok[mask]
-    assert ok.mean() >= frac, (ok.mean(), np.abs(img - expected).max())
-
-
-def _floor_scene(n: int, w: float, cam_z: float, gi: bool = True):
-    s = base(n, n, gi=gi, cam=Transform(np.eye(3), (0, 0, cam_z)), ortho_width=w)
-    v, f = plane()
-    add_mesh(s, "floor", v, f, "BRDFDiffuse", {"color": color(1.0)})
-    return s
-
-
-def _pixel_grid(n: int, w: float, sub: int = 4) -> tuple[np.ndarray, np.ndarray]:
-    k = (np.arange(n * sub) + 0.5) / (n * sub)
-    return np.meshgrid((2 * k - 1) * w / 2, (1 - 2 * k) * w / 2)
-
-
-def _pix_avg(a: np.ndarray, n: int, sub: int = 4) -> np.ndarray:
-    return a.reshape(n, sub, n, sub).mean(axis=(1, 3))
-
-
-def _polygon_irradiance(p: np.ndarray, corners: np.ndarray) -> np.ndarray:
-    """Lambert's formula: irradiance on an upward receiver from a unit-radiance polygon."""
-    total = np.zeros(p.shape[:-1])
-    for i in range(len(corners)):
-        a = corners[i] - p
-        b = corners[(i + 1) % len(corners)] - p
-        a = a / np.linalg.norm(a, axis=-1, keepdims=True)
-        b = b / np.linalg.norm(b, axis=-1, keepdims=True)
-        c = np.cross(a, b)
-        ang = np.arccos(np.clip((a * b).sum(-1), -1, 1))
-        total += ang * c[..., 2] / np.maximum(np.linalg.norm(c, axis=-1), 1e-300)
-    return 0.5 * np.abs(total)
-
+from .scenes import add_mesh, base, color, floor, plane
+from .stats import Z, check_mean, check_pixels, pix_avg, pixel_grid, polygon_irradiance
 
 def _add_mesh_light(s, name: str, v: np.ndarray, f: np.ndarray, params: dict) -> None:
     s.add("GeomStaticMesh", f"{name}_geom", {"vertices": TypedList("ListVector", np.asarray(v, np.float32)),
@@ -84,17 +33,17 @@ def test_mesh_light_square_matches_rectangle_and_analytic():
     formula, and equal (within both renders' noise) to a LightRectangle of the same size. GI is on,
     so floor rays that hit the light are weighted by MIS with the mesh's area pdf."""
     h, L, n, w = 0.6, 3.0, 24, 3.0
-    s = _floor_scene(n, w, 3 * h)
+    s = floor(n, w, 3 * h)
     _add_mesh_light(s, "M", SQ_V, SQ_F, {"transform": Transform(np.eye(3), (0, 0, h)), "intensity": L})
     res = render_scene(s, spp=48, seed=11)
-    assert not any("LightMesh" in x for x in res.summary.warnings), res.summary.warnings
-    x, y = _pixel_grid(n, w)
+    assert not any("LightMesh" in x for x in res.compiled.warnings.messages), res.compiled.warnings.messages
+    x, y = pixel_grid(n, w)
     p = np.stack([x, y, np.zeros_like(x)], axis=-1)
     corners = np.array([[-0.5, -0.5, h], [0.5, -0.5, h], [0.5, 0.5, h], [-0.5, 0.5, h]])
-    expected = _pix_avg(L * _polygon_irradiance(p, corners) / np.pi, n)
-    _check_pixels(res, expected, rel_bias=5e-3, frac=0.985)
-    _check_mean(res, float(expected.mean()), rel_bias=2e-3)
-    r = _floor_scene(n, w, 3 * h)
+    expected = pix_avg(L * polygon_irradiance(p, corners) / np.pi, n)
+    check_pixels(res, expected, rel_bias=5e-3, frac=0.985)
+    check_mean(res, float(expected.mean()), rel_bias=2e-3)
+    r = floor(n, w, 3 * h)
     r.add("LightRectangle", "R", {"transform": Transform(np.eye(3), (0, 0, h)), "u_size": 0.5, "v_size": 0.5,
                                   "intensity": L})
     ref = render_scene(r, spp=48, seed=12)
@@ -125,15 +74,15 @@ def test_mesh_light_many_triangles_area_sampling():
     a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
     f = np.stack([a, d, c, a, c, b], axis=1).reshape(-1)   # counter-clockwise seen from below: -Z
     n, w = 8, 0.1
-    s = _floor_scene(n, w, 3 * h, gi=False)
+    s = floor(n, w, 3 * h, gi=False)
     _add_mesh_light(s, "M", v, f, {"transform": Transform(np.eye(3), (0, 0, h)), "intensity": L})
     cs = compile_scene(s)
     assert len(cs.lights[0].tri) == 800
     res = render_scene(s, spp=64, seed=13)
-    x, y = _pixel_grid(n, w)
+    x, y = pixel_grid(n, w)
     p = np.stack([x, y, np.zeros_like(x)], axis=-1)
     corners = np.array([[-0.5, -0.5, h], [0.5, -0.5, h], [0.5, 0.5, h], [-0.5, 0.5, h]])
-    _check_mean(res, float((L * _polygon_irradiance(p, corners) / np.pi).mean()), rel_bias=2e-3)
+    check_mean(res, float((L * polygon_irradiance(p, corners) / np.pi).mean()), rel_bias=2e-3)
 
 
 # -- IES ------------------------------------------------------------------------------------
@@ -163,7 +112,7 @@ def test_ies_light_relative_irradiance_under_and_beside():
     gets I(theta) cos / d^2 with I interpolated linearly in angle; photometric_scale 1 and
     meters_scale 1 make the image irradiance equal to lux."""
     h, n, w = 1.0, 24, 4.0
-    s = _floor_scene(n, w, 3 * h, gi=False)
+    s = floor(n, w, 3 * h, gi=False)
     s.add("SettingsUnitsInfo", "units", {"photometric_scale": 1.0, "meters_scale": 1.0})
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "t.ies")
@@ -171,14 +120,14 @@ def test_ies_light_relative_irradiance_under_and_beside():
             fh.write(_ies_text([0, 45, 90], [0], np.array([100.0, 50.0, 0.0])))
         s.add("LightIES", "ies", {"transform": Transform(np.eye(3), (0, 0, h)), "ies_file": path})
         res = render_scene(s, spp=16, seed=14)
-    assert not any("cannot read" in x for x in res.summary.warnings), res.summary.warnings
-    x, y = _pixel_grid(n, w)
+    assert not any("cannot read" in x for x in res.compiled.warnings.messages), res.compiled.warnings.messages
+    x, y = pixel_grid(n, w)
     r = np.hypot(x, y)
     theta = np.degrees(np.arctan2(r, h))
     cand = np.interp(theta, [0, 45, 90], [100, 50, 0])
     e = cand * h / (h * h + r * r) ** 1.5
-    expected = _pix_avg(e / np.pi, n)
-    _check_pixels(res, expected, rel_bias=3e-3)
+    expected = pix_avg(e / np.pi, n)
+    check_pixels(res, expected, rel_bias=3e-3)
     # relative irradiance under the light and beside it (x = h, 45 deg: 50 cos45 / 2h^2 against 100 / h^2)
     img = res.image.mean(axis=2)
     c, j = n // 2, int(round((h + w / 2) * n / w))
@@ -202,7 +151,7 @@ def test_ies_power_override_and_units():
     L = cs.lights[0]
     assert np.isclose(L.ies.candela.max(), 1000.0 / (2 * np.pi), rtol=1e-4)   # flux = I * 2 pi
     assert np.allclose(L.radiance, 0.5 / 0.01 ** 2)
-    assert any("converted approximately" in x for x in cs.warnings.items)
+    assert any("converted approximately" in x for x in cs.warnings.messages)
 
 
 # -- point-light parameters -----------------------------------------------------------------
@@ -230,39 +179,39 @@ def test_omni_shadow_radius_penumbra():
     of the disc facing the receiver (exact line-cut disc areas). The jittered cosine biases by
     < (r/d)^2 / 4 = 0.25 %."""
     H, r, I, n, w = 2.0, 0.2, 8.0, 32, 4.0
-    s = _floor_scene(n, w, 3.0, gi=False)
+    s = floor(n, w, 3.0, gi=False)
     strip = np.array([[0.5, -50, 1], [1.0, -50, 1], [1.0, 50, 1], [0.5, 50, 1]], np.float32)
     add_mesh(s, "strip", strip, np.array([0, 1, 2, 0, 2, 3]), "BRDFDiffuse", {"color": color(0.0)})
     s.add("LightOmni", "L", {"transform": Transform(np.eye(3), (0, 0, H)), "intensity": I, "shadowRadius": r})
     res = render_scene(s, spp=64, seed=15)
-    assert not any("shadowRadius" in x for x in res.summary.warnings)
-    x, y = _pixel_grid(n, w)
+    assert not any("shadowRadius" in x for x in res.compiled.warnings.messages)
+    x, y = pixel_grid(n, w)
     p = np.stack([x, y, np.zeros_like(x)], axis=-1)
     light = np.array([0.0, 0.0, H])
     blocked = _disc_fraction_beyond(p, light, r, 0.5, 1.0) - _disc_fraction_beyond(p, light, r, 1.0, 1.0)
     e = I * H / (H * H + x * x + y * y) ** 1.5 * (1 - blocked)
-    expected = _pix_avg(e / np.pi, n)
-    xs = _pix_avg(x, n)
+    expected = pix_avg(e / np.pi, n)
+    xs = pix_avg(x, n)
     mask = (xs < 0.5 - w / n) | (xs > 1.0 + w / n)            # pixels that see the floor, not the strip
-    penumbra = mask & (_pix_avg(blocked, n) > 0.05) & (_pix_avg(blocked, n) < 0.95)
+    penumbra = mask & (pix_avg(blocked, n) > 0.05) & (pix_avg(blocked, n) < 0.95)
     assert penumbra.sum() >= 2 * n                                # the soft edge is really sampled
-    _check_pixels(res, expected, rel_bias=4e-3, frac=0.985, mask=mask)
-    _check_mean(res, float(expected[mask].mean()), rel_bias=3e-3, mask=mask)
+    check_pixels(res, expected, rel_bias=4e-3, frac=0.985, mask=mask)
+    check_mean(res, float(expected[mask].mean()), rel_bias=3e-3, mask=mask)
 
 
 def test_shadows_off_light_is_not_occluded():
     """shadows=0: an opaque plane between the light and the floor casts no shadow."""
     h, I, n, w = 2.0, 5.0, 8, 0.2
-    s = _floor_scene(n, w, 0.5, gi=False)                        # camera below the blocker
+    s = floor(n, w, 0.5, gi=False)                        # camera below the blocker
     v, f = plane(5.0)
     add_mesh(s, "blocker", v, f, "BRDFDiffuse", {"color": color(0.0)},
              xform=Transform(np.eye(3), (0, 0, 1.0)))
     s.add("LightOmni", "L", {"transform": Transform(np.eye(3), (0, 0, h)), "intensity": I, "shadows": 0})
     s["cam"]["transform"] = Transform(np.eye(3), (0, 0, 0.5))
     res = render_scene(s, spp=4, seed=16)
-    x, y = _pixel_grid(n, w)
-    expected = _pix_avg(I * h / (h * h + x * x + y * y) ** 1.5 / np.pi, n)
-    _check_pixels(res, expected, rel_bias=3e-3)
+    x, y = pixel_grid(n, w)
+    expected = pix_avg(I * h / (h * h + x * x + y * y) ** 1.5 / np.pi, n)
+    check_pixels(res, expected, rel_bias=3e-3)
     s["L"]["shadows"] = 1
     assert np.all(render_scene(s, spp=2, seed=16).image == 0.0)
 
@@ -274,15 +223,15 @@ def test_shadows_off_light_is_not_occluded():
 def test_omni_photometric_units(units, factor):
     """An omni of `intensity` in lm (or W) at height h: E = intensity/(4 pi) [x683] x ps / (ms d)^2."""
     h, n, w, val, ps, ms = 1.0, 8, 0.2, 50.0, 0.01, 0.5
-    s = _floor_scene(n, w, 3 * h, gi=False)
+    s = floor(n, w, 3 * h, gi=False)
     s.add("SettingsUnitsInfo", "units", {"photometric_scale": ps, "meters_scale": ms})
     s.add("LightOmni", "L", {"transform": Transform(np.eye(3), (0, 0, h)), "intensity": val, "units": units})
     res = render_scene(s, spp=4, seed=17)
-    x, y = _pixel_grid(n, w)
+    x, y = pixel_grid(n, w)
     i_img = val * factor * ps / ms ** 2
-    expected = _pix_avg(i_img * h / (h * h + x * x + y * y) ** 1.5 / np.pi, n)
-    _check_pixels(res, expected, rel_bias=3e-3)
-    assert any("converted approximately" in x for x in res.summary.warnings)
+    expected = pix_avg(i_img * h / (h * h + x * x + y * y) ** 1.5 / np.pi, n)
+    check_pixels(res, expected, rel_bias=3e-3)
+    assert any("converted approximately" in x for x in res.compiled.warnings.messages)
 
 
 def test_rect_light_units_lumens():

@@ -142,24 +142,24 @@ def test_regenerated_waves_keep_known_answers(monkeypatch: pytest.MonkeyPatch, w
     """Path regeneration (tiny waves: many refills per call) keeps a white furnace vanishing into
     its dome and the rectangle light's analytic irradiance on a floor."""
     from vrtools import Transform
-    from .scenes import color, furnace
-    from .test_known_answers import _check_mean, _check_pixels, _pix_avg, _pixel_grid, _plane_scene, _polygon_irradiance
+    from .scenes import color, furnace, lit_floor
+    from .stats import check_mean, check_pixels, pix_avg, pixel_grid, polygon_irradiance
     if wave is not None:
         monkeypatch.setattr(R, "WAVE", wave)
     res = R.render_scene(furnace("BRDFDiffuse", {"color": color(1.0)}, size=16), spp=16, seed=21)
     assert res.summary.nonfinite == 0
-    _check_mean(res, 0.5, rel_bias=2e-3)
-    _check_pixels(res, np.full(res.image.shape[:2], 0.5), rel_bias=2e-3)
+    check_mean(res, 0.5, rel_bias=2e-3)
+    check_pixels(res, np.full(res.image.shape[:2], 0.5), rel_bias=2e-3)
     h, a, b, L, n, w = 0.7, 0.5, 0.3, 3.0, 16, 3.0
-    s = _plane_scene("LightRectangle", {"transform": Transform(np.eye(3), (0, 0, h)), "u_size": a, "v_size": b,
-                                        "intensity": L, "invisible": 1}, h, n, w)
+    s = lit_floor("LightRectangle", {"transform": Transform(np.eye(3), (0, 0, h)), "u_size": a, "v_size": b,
+                                     "intensity": L, "invisible": 1}, h, n, w)
     res = R.render_scene(s, spp=32, seed=22)
-    x, y = _pixel_grid(n, w)
+    x, y = pixel_grid(n, w)
     p = np.stack([x, y, np.zeros_like(x)], axis=-1)
     corners = np.array([[-a, -b, h], [a, -b, h], [a, b, h], [-a, b, h]])
-    expected = _pix_avg(L * _polygon_irradiance(p, corners) / np.pi, n, 4)
-    _check_pixels(res, expected, rel_bias=5e-3, frac=0.98)
-    _check_mean(res, float(expected.mean()), rel_bias=2e-3)
+    expected = pix_avg(L * polygon_irradiance(p, corners) / np.pi, n, 4)
+    check_pixels(res, expected, rel_bias=5e-3, frac=0.98)
+    check_mean(res, float(expected.mean()), rel_bias=2e-3)
 
 
 def test_regenerated_camera_rays_skip_invisible_lights(monkeypatch: pytest.MonkeyPatch) -> None:

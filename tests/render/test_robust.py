@@ -10,10 +10,11 @@ import pytest
 
 import vrtools
 from vrtools import Color, PluginRef, Transform
-from vrtools.render import cli_render, render_scene
+from vrtools.render import render_file, render_scene, write_outputs
 from vrtools.render.bsdf import cosine_sample, fresnel_dielectric, ggx_d, ggx_sample_h
 
 from .scenes import add_mesh, base, color, plane
+from .stats import chi2_crit
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
@@ -63,8 +64,7 @@ def test_chi2_sampling_cosine_and_ggx(alpha):
         c = ggx_sample_h(u1, u2, a)[:, 2]
         pdf = lambda x: ggx_d(x, np.full_like(x, alpha)) * x * 2 * np.pi   # D cos dOmega, dOmega = 2 pi dcos
     stat, dof = _chi2_stat(c, pdf)
-    # Wilson-Hilferty: chi2 quantile at p = 1e-4 (z = 3.72)
-    crit = dof * (1 - 2 / (9 * dof) + 3.72 * np.sqrt(2 / (9 * dof))) ** 3
+    crit = chi2_crit(dof)
     assert stat < crit, (stat, crit, dof)
 
 
@@ -123,32 +123,35 @@ def test_unknown_material_warns_and_invisible_payload_not_read():
     s.add("Node", "hidden", {"geometry": PluginRef("broken"), "visible": 0})
     s.add("LightDome", "dome", {"color": Color(1, 1, 1)})
     res = render_scene(s, spp=2, seed=0)
-    msgs = " | ".join(res.summary.warnings)
+    msgs = " | ".join(d.message for d in res.warnings)
     assert "BRDFCarPaint floor_brdf" in msgs and "grey diffuse" in msgs
     assert "broken" not in msgs
+    carpaint = next(d for d in res.warnings if "BRDFCarPaint" in d.message)
+    assert (carpaint.code, carpaint.name, carpaint.pointer) == ("VRR02", "unsupported-plugin", "BRDFCarPaint@floor_brdf")
+    assert carpaint.loc is None                   # made in memory: no place in a file
 
 
-def test_cli_render_writes_png_and_exr(tmp_path):
+def test_render_file_and_write_outputs_write_png_and_exr(tmp_path):
     mk = _cornell()
     scene_path = tmp_path / "c.vrscene"
     vrtools.dump(mk.build(width=24, height=24), str(scene_path))
     import OpenImageIO as oiio
-    for name in ("o.png", "o.exr"):
-        out = tmp_path / name
-        summ = cli_render(str(scene_path), str(out), spp=2, time_limit=None, noise_threshold=None, width=None,
-                          height=None, region=None, camera=None, seed=1, quiet=True)
-        assert out.exists() and summ.width == 24 and summ.spp == 2
-        line = summ.line()
-        assert "24x24" in line and "2 spp" in line and "Mrays/s" in line and "warning" in line
-        img = oiio.ImageBuf(str(out))
-        assert img.spec().width == 24
+    res = render_file(str(scene_path), spp=2, seed=1)
+    outs = [str(tmp_path / "o.png"), str(tmp_path / "o.exr")]
+    assert write_outputs(res, outs) == outs == res.summary.outputs
+    summ = res.summary
+    assert summ.width == 24 and summ.spp == 2
+    line = summ.line()
+    assert "24x24" in line and "2 spp" in line and "Mrays/s" in line and "warning" in line
+    assert line.endswith(f"-> {outs[0]}, {outs[1]}")
+    for out in outs:
+        assert oiio.ImageBuf(out).spec().width == 24
     # region + noise threshold + size override
-    summ = cli_render(str(scene_path), str(tmp_path / "r.exr"), spp=64, time_limit=None, noise_threshold=0.5,
-                      width=16, height=16, region=(4, 4, 12, 12), camera="camera", seed=0, quiet=True)
+    summ = render_file(str(scene_path), spp=64, noise_threshold=0.5, width=16, height=16, region=(4, 4, 12, 12),
+                       camera="camera", seed=0).summary
     assert summ.stopped_by == "noise" and summ.spp < 64 and summ.width == 16
     with pytest.raises(ValueError):
-        cli_render(str(scene_path), str(tmp_path / "x.png"), spp=1, time_limit=None, noise_threshold=None,
-                   width=None, height=None, region=None, camera="nope", seed=0, quiet=True)
+        render_file(str(scene_path), spp=1, camera="nope")
 
 
 def test_vrtool_render_cli_writes_png_and_prints_the_summary(tmp_path) -> None:
@@ -163,6 +166,48 @@ def test_vrtool_render_cli_writes_png_and_prints_the_summary(tmp_path) -> None:
     bad = CliRunner().invoke(main, ["render", str(FIXTURES / "render" / "cornell.vrscene"), "-o", str(out),
                                     "--camera", "nope", "-q"])
     assert bad.exit_code == 2 and "nope" in bad.stderr
+
+
+def test_render_progress_off_a_terminal_writes_nothing(tmp_path) -> None:
+    """Without -q but with stderr not a terminal (a CI log, a pipe), `vrtool render` draws no bar:
+    stderr holds the warnings and nothing else -- no carriage return ever reaches a log."""
+    from click.testing import CliRunner
+    from vrtools.cli import main
+    s = base(16, 16)
+    add_mesh(s, "floor", *plane(), "BRDFCarPaint", {})              # one warning to print
+    scene_path = tmp_path / "w.vrscene"
+    vrtools.dump(s, str(scene_path))
+    r = CliRunner().invoke(main, ["render", str(scene_path), "-o", str(tmp_path / "w.exr"), "--spp", "4"])
+    assert r.exit_code == 0, r.output
+    assert "\r" not in r.stderr and "\r" not in r.stdout
+    assert r.stderr.splitlines() == [
+        "warning: BRDFCarPaint floor_brdf: material type BRDFCarPaint is not supported; rendered as grey diffuse (0.5)",
+        "warning: scene: no supported, enabled light; the image shows only emission and background"]
+    assert r.stdout.startswith("render: 16x16, 4 spp,") and "2 warnings" in r.stdout
+
+
+def test_render_progress_on_a_terminal_ends_at_one(tmp_path) -> None:
+    """The progress callback gets non-decreasing fractions below 1 while sampling and 1 once, at the
+    end; drawn by vrtools.progress on a terminal, the bar ends its line."""
+    import io
+    from vrtools.progress import ProgressBar
+    calls: list[tuple[str, float, str]] = []
+    s = base(16, 16)
+    add_mesh(s, "floor", *plane(), "BRDFDiffuse", {"color": color(0.5)})
+    s.add("LightDome", "dome", {"color": Color(1, 1, 1)})
+    render_scene(s, spp=8, seed=0, progress=lambda *a: calls.append(a))
+    fractions = [f for _, f, _ in calls]
+    assert fractions == sorted(fractions) and fractions.count(1.0) == 1 and calls[-1][:2] == ("done", 1.0)
+    assert calls[0] == ("compiling", 0.0, "")
+    assert all(stage == "sampling" and "spp" in detail for stage, _, detail in calls[1:-1])
+
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+    tty = Tty()
+    render_scene(s, spp=8, seed=0, progress=ProgressBar("render", tty, interval=0.0))
+    assert tty.getvalue().startswith("\rrender  compiling") and tty.getvalue().endswith("\n")
+    assert "done" in tty.getvalue().rsplit("\r", 1)[1] and "100%" in tty.getvalue().rsplit("\r", 1)[1]
 
 
 def test_color_mapping_clamp_output_and_legacy_warnings():
@@ -181,5 +226,5 @@ def test_color_mapping_clamp_output_and_legacy_warnings():
                                          "affect_background": 0})
     cs = compile_scene(s)
     assert cs.color_mapping["clamp_level"] == 0.5
-    joined = "\n".join(cs.warnings.items)
+    joined = "\n".join(cs.warnings.messages)
     assert "linearWorkflow=1" in joined and "affect_background=0" in joined

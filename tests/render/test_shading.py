@@ -4,8 +4,6 @@ furnaces (never above the dome; lossless lobes return it), and renders with know
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -16,17 +14,10 @@ from vrtools.render.bsdf import (conductor_fresnel, ggx_transmit_pdf, ggx_transm
                                  glossy_sample, layer_weights)
 
 from .scenes import add_mesh, add_quad, base, color, furnace
-
-Z = 4.5
+from .stats import Z, chi2_pvalue, mean_se
 
 
 # -- chi-square of sampling routines ---------------------------------------------------------------
-
-def _chi2_pvalue(x2: float, dof: int) -> float:
-    """Upper tail of the chi-square distribution (Wilson-Hilferty normal approximation)."""
-    z = ((x2 / dof) ** (1 / 3) - (1 - 2 / (9 * dof))) / math.sqrt(2 / (9 * dof))
-    return 0.5 * math.erfc(z / math.sqrt(2))
-
 
 def _chi2(dirs: np.ndarray, valid: np.ndarray, pdf, nz: int = 24, nphi: int = 48, sub: int = 12) -> float:
     """p-value of sampled unit directions against ``pdf(dirs) -> density`` over equal-area
@@ -55,7 +46,7 @@ def _chi2(dirs: np.ndarray, valid: np.ndarray, pdf, nz: int = 24, nphi: int = 48
     o = np.append(obs[~small], obs[small].sum())
     keep = e > 0
     x2 = float(((o[keep] - e[keep]) ** 2 / e[keep]).sum())
-    return _chi2_pvalue(x2, int(keep.sum()) - 1)
+    return chi2_pvalue(x2, int(keep.sum()) - 1)
 
 
 def _wo(theta: float, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -137,12 +128,6 @@ def test_metalness_tints_reflection_and_drops_diffuse():
 
 # -- furnaces ------------------------------------------------------------------------------------
 
-def _mean_se(res):
-    mean = res.image.mean()
-    se = np.sqrt(res.variance.sum()) / res.image.size * np.sqrt(3)
-    return mean, se
-
-
 @pytest.mark.parametrize("brdf", [
     {"diffuse": color(0.0), "reflect": color(1.0), "reflect_glossiness": 0.6, "brdf_type": 0},
     {"diffuse": color(0.0), "reflect": color(1.0), "reflect_glossiness": 0.6, "brdf_type": 1},
@@ -154,7 +139,7 @@ def _mean_se(res):
 ])
 def test_white_furnace_never_exceeds_dome(brdf):
     res = render_scene(furnace("BRDFVRayMtl", brdf, size=16), spp=24, seed=11)
-    mean, se = _mean_se(res)
+    mean, se = mean_se(res)
     assert res.summary.nonfinite == 0
     assert mean <= 0.5 + Z * se, (mean, se)
     assert mean >= 0.5 * 0.6      # and it is not black
@@ -167,7 +152,7 @@ def test_white_furnace_never_exceeds_dome(brdf):
 ])
 def test_white_furnace_lossless(brdf):
     res = render_scene(furnace("BRDFVRayMtl", brdf, size=16), spp=24, seed=12)
-    mean, se = _mean_se(res)
+    mean, se = mean_se(res)
     assert abs(mean - 0.5) <= Z * se + 2e-3, (mean, se)
 
 
@@ -187,14 +172,14 @@ def test_opacity_passes_camera_and_shadow_rays():
         _square(s, "sq", bt, prm)
         s.add("LightDome", "dome", {"color": color(1.0), "dome_spherical": 1})
         res = render_scene(s, spp=64, seed=3)
-        mean, se = _mean_se(res)
+        mean, se = mean_se(res)
         assert abs(mean - 0.75) <= Z * se + 1e-3, (bt, mean, se)
     s = base(8, 8, ortho_width=1.0)
     _square(s, "floor", "BRDFDiffuse", {"color": color(1.0)}, z=0.0, half=5.0)
     _square(s, "veil", "BRDFVRayMtl", {"diffuse": color(0.0), "opacity": 0.25}, z=0.5, half=5.0)
     s.add("LightDirect", "sun", {"transform": Transform(np.eye(3), (0, 0, 1)), "intensity": 2.0})
     res = render_scene(s, spp=64, seed=4)
-    mean, se = _mean_se(res)
+    mean, se = mean_se(res)
     # camera ray: through the veil with 0.75, floor radiance 2/pi * 0.75 (shadow ray through the veil)
     expected = 0.75 * 0.75 * 2.0 / np.pi
     assert abs(mean - expected) <= Z * se + 1e-3, (mean, expected, se)
@@ -212,7 +197,7 @@ def test_fog_beer_law_through_a_slab():
     s.add("LightDome", "dome", {"color": color(1.0), "dome_spherical": 1})
     res = render_scene(s, spp=4, seed=5)
     np.testing.assert_allclose(res.image.mean(axis=(0, 1)), np.array([0.5, 0.8, 0.9]) ** 2, rtol=1e-4)
-    assert any("fog distances are in scene units" in m for m in res.compiled.warnings.items)
+    assert any("fog distances are in scene units" in m for m in res.compiled.warnings.messages)
 
 
 def _emitter(s, name, c):
@@ -249,7 +234,7 @@ def test_brdf_type_warnings():
     from vrtools.render.compile import compile_scene
     for bt, warned in ((0, False), (1, False), (2, True), (4, False), (3, True)):
         cs = compile_scene(furnace("BRDFVRayMtl", {"reflect": color(1.0), "reflect_glossiness": 0.5, "brdf_type": bt}))
-        joined = "\n".join(cs.warnings.items)
+        joined = "\n".join(cs.warnings.messages)
         assert ("brdf_type" in joined or "Ward" in joined) == warned, (bt, joined)
         assert cs.materials["lobe"][0] == (4 if bt == 3 else bt)
 
@@ -294,7 +279,7 @@ def test_mtl2sided_translucency_mixes_sides():
     mean = res.image.mean(axis=(0, 1))
     se = np.sqrt(res.variance.sum(axis=(0, 1))) / 64
     assert np.all(np.abs(mean - [0.75, 0.0, 0.25]) <= Z * se + 1e-9), (mean, se)
-    assert any("Mtl2Sided two: translucency" in m for m in res.compiled.warnings.items)
+    assert any("Mtl2Sided two: translucency" in m for m in res.compiled.warnings.messages)
 
 
 def test_textured_glossiness_reaches_the_hits():
@@ -351,11 +336,11 @@ def test_anisotropic_furnace_and_axis():
     brdf = {"diffuse": color(0.0), "reflect": color(1.0), "reflect_glossiness": 0.6, "anisotropy": 0.6,
             "anisotropy_axis": 0}
     res = render_scene(furnace("BRDFVRayMtl", brdf, size=16), spp=24, seed=13)
-    mean, se = _mean_se(res)
+    mean, se = mean_se(res)
     assert res.summary.nonfinite == 0
     assert 0.5 * 0.8 <= mean <= 0.5 + Z * se, (mean, se)
     assert res.compiled.obj_axes is not None
-    assert not any("anisotropy" in m for m in res.compiled.warnings.items)
+    assert not any("anisotropy" in m for m in res.compiled.warnings.messages)
 
 
 def test_node_volumefog_absorbs_through_an_index_matched_slab():
@@ -371,7 +356,7 @@ def test_node_volumefog_absorbs_through_an_index_matched_slab():
     s.add("LightDome", "dome", {"color": color(1.0), "dome_spherical": 1})
     res = render_scene(s, spp=4, seed=5)
     np.testing.assert_allclose(res.image.mean(axis=(0, 1)), [0.5, 0.8, 0.9], rtol=1e-4)
-    assert any("VolumeFog fog" in m for m in res.compiled.warnings.items)
+    assert any("VolumeFog fog" in m for m in res.compiled.warnings.messages)
 
 
 def test_brdflayered_texfresnel_transparency_is_fresnel_per_hit():
@@ -391,7 +376,7 @@ def test_brdflayered_texfresnel_transparency_is_fresnel_per_hit():
     mean = res.image.mean(axis=(0, 1))
     se = np.sqrt(res.variance.sum(axis=(0, 1))) / (8 * 8)
     assert np.all(np.abs(mean - 4 * (1 - f0)) <= Z * se + 1e-9), (mean, 4 * (1 - f0), se)
-    assert not any("BRDFMirror mirror: transparency" in m for m in res.compiled.warnings.items)
+    assert not any("BRDFMirror mirror: transparency" in m for m in res.compiled.warnings.messages)
 
 
 def test_gi_off_reflections_see_the_background_when_no_reflect_slot_is_written():
@@ -403,7 +388,7 @@ def test_gi_off_reflections_see_the_background_when_no_reflect_slot_is_written()
     add_mesh(s, "mirror", v, np.array([0, 1, 2, 0, 2, 3], np.int32), "BRDFMirror", {"color": color(1.0)})
     res = render_scene(s, spp=2, seed=0)
     np.testing.assert_allclose(res.image, np.broadcast_to([0.25, 0.5, 0.75], res.image.shape), atol=1e-9)
-    assert any("reflect slot not set" in m for m in res.compiled.warnings.items)
+    assert any("reflect slot not set" in m for m in res.compiled.warnings.messages)
     s["env"]["reflect_color"] = Color(0.0, 0.0, 0.0)     # written explicitly: black reflections
     res = render_scene(s, spp=2, seed=0)
     np.testing.assert_allclose(res.image, 0.0, atol=1e-12)
@@ -416,11 +401,11 @@ def test_brdfglassglossy_is_a_rough_lossless_dielectric():
     from vrtools.render.compile import compile_scene
     s = furnace("BRDFGlassGlossy", {"ior": 1.5, "glossiness": 0.7}, size=16)
     cs = compile_scene(s)
-    assert not any("not supported" in m for m in cs.warnings.items), cs.warnings.items
+    assert not any("not supported" in m for m in cs.warnings.messages), cs.warnings.messages
     i = cs.material_names.index("ball_brdf")
     assert cs.materials["refract_rough"][i] == pytest.approx(0.3) and cs.materials["roughness"][i] == pytest.approx(0.3)
     assert cs.materials["diffuse"][i].max() == 0.0 and cs.materials["refract"][i].min() == 1.0
     res = render_scene(s, spp=24, seed=14)
-    mean, se = _mean_se(res)
+    mean, se = mean_se(res)
     assert res.summary.nonfinite == 0
     assert 0.5 * 0.85 <= mean <= 0.5 + Z * se, (mean, se)

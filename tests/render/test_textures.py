@@ -6,6 +6,7 @@ import numpy as np
 
 import vrtools
 from vrtools.render.compile import compile_scene
+from vrtools.render.codes import Warnings
 from vrtools.render.textures import TextureEvaluator
 
 NETWORK = """
@@ -27,14 +28,15 @@ BRDFDiffuse maya@brdf {
 
 def test_texacolorop_outputs_and_modes() -> None:
     scene = vrtools.loads(NETWORK)
-    warnings: list[str] = []
-    tex = TextureEvaluator(scene, warnings.append)
+    warnings = Warnings()
+    tex = TextureEvaluator(scene, warnings)
     np.testing.assert_allclose(tex.color(vrtools.PluginRef("amount")), [0.4, 0.4, 0.4])        # mode 0: result_a
     np.testing.assert_allclose(tex.color(vrtools.OutputRef("amount", "sum")), [0.5, 0.6, 0.7])
     np.testing.assert_allclose(tex.color(vrtools.OutputRef("amount", "product")), [0.04, 0.08, 0.12])
     np.testing.assert_allclose(tex.color(vrtools.OutputRef("amount", "red")), [0.4, 0.4, 0.4])
     np.testing.assert_allclose(tex.color(vrtools.PluginRef("checker")), [0.5, 0.5, 0.5])
-    assert warnings == ["TexChecker checker: rendered as the average of its two colours"]
+    assert warnings.messages == ["TexChecker checker: rendered as the average of its two colours"]
+    assert [(d.code, d.pointer, d.loc.line) for d in warnings.diagnostics] == [("VRR01", "TexChecker@checker", 7)]
     assert tex.color(vrtools.PluginRef("missing")) is None
 
 
@@ -63,16 +65,16 @@ Mystery lens {
 """
     cs = compile_scene(vrtools.loads(text), width=8, height=8)
     np.testing.assert_allclose(cs.materials["diffuse"][0], [0.4, 0.4, 0.4])
-    joined = "\n".join(cs.warnings.items)
+    joined = "\n".join(cs.warnings.messages)
     assert "Mystery lens: not a plugin vrtools knows" in joined
 
 
 def test_exr_has_albedo_normal_depth_and_variance_layers(tmp_path) -> None:
     import OpenImageIO as oiio
-    from vrtools.render import cli_render
+    from vrtools.render import render_file, write_outputs
     from ..conftest import FIXTURES
     out = tmp_path / "c.exr"
-    cli_render(str(FIXTURES / "render" / "cornell.vrscene"), str(out), spp=2, width=24, height=24, quiet=True)
+    write_outputs(render_file(str(FIXTURES / "render" / "cornell.vrscene"), spp=2, width=24, height=24), [str(out)])
     buf = oiio.ImageBuf(str(out))
     names = list(buf.spec().channelnames)
     assert names[:3] == ["R", "G", "B"]
@@ -131,7 +133,7 @@ def _write(path, pixels: np.ndarray, fmt: str = "float") -> str:
 
 def _albedo(s: vrtools.Scene, tmp_path) -> tuple[np.ndarray, list[str]]:
     res = render_scene(s, spp=2, seed=0, base_dir=str(tmp_path))
-    return res.aovs["albedo"], res.compiled.warnings.items
+    return res.aovs["albedo"], res.compiled.warnings.messages
 
 
 def test_bitmap_texture_per_hit_nearest(tmp_path) -> None:
@@ -259,8 +261,8 @@ def test_place2d_repeat_and_hits_interpolation() -> None:
     s.add("UVWGenMayaPlace2dTexture", "p2d", {"uvw_channel": 0, "repeat_u": 4.0, "repeat_v": 4.0})
     s.add("TexChecker", "chk", {"uvwgen": PluginRef("p2d"), "white_color": Color(1, 1, 1),
                                 "black_color": Color(0, 0, 0)})
-    warnings: list[str] = []
-    tex = TextureEvaluator(s, warnings.append).node(PluginRef("chk"))
+    warnings = Warnings()
+    tex = TextureEvaluator(s, warnings).node(PluginRef("chk"))
     assert tex is not None and not tex.const and tex.channels == {0}
     table = {0: np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]]], np.float32)}
     b1 = np.array([0.05, 0.2, 0.3])
@@ -270,7 +272,7 @@ def test_place2d_repeat_and_hits_interpolation() -> None:
     got = tex.eval(hits)[:, 0]
     expect = ((np.floor(8 * b1) + np.floor(8 * b2)) % 2 == 0).astype(float)
     np.testing.assert_allclose(got, expect)
-    assert warnings == []
+    assert warnings.messages == []
 
 
 def test_corpus_checker_is_spatial() -> None:
@@ -283,7 +285,7 @@ def test_corpus_checker_is_spatial() -> None:
         pytest.skip("corpus not available")
     cs = compile_scene(vrtools.load(path), width=16, height=16, base_dir=os.path.dirname(path))
     assert 0 in cs.uvw and np.isfinite(cs.uvw[0]).any()
-    assert not any("TexChecker checker1" in m for m in cs.warnings.items), cs.warnings.items
+    assert not any("TexChecker checker1" in m for m in cs.warnings.messages), cs.warnings.messages
 
 
 def test_8bit_texels_decode_before_filtering() -> None:

@@ -1,7 +1,10 @@
 """vrtools.render: a NumPy + embreex reference path tracer for validating .vrscene scenes.
 
-``render_scene(scene, ...)`` returns a :class:`RenderResult` (linear image, variance, spp map,
-summary); ``cli_render(path, output, ...)`` does everything ``vrtool render`` needs.
+``render_scene(scene, ...)`` (or ``render_file(path, ...)``) returns a :class:`RenderResult`: the
+linear image, its variance, the spp map, the AOVs and a :class:`RenderSummary` (statistics, what
+stopped the render, the warnings as :class:`~vrtools.diagnostics.Diagnostic` s with the codes of
+:mod:`vrtools.render.codes`). Nothing here prints: ``write_outputs(result, paths)`` writes the
+images, and progress goes to a callback (``vrtool render`` passes :func:`vrtools.progress.terminal_bar`).
 
 The render loop works in rounds of one or more passes (several per round when the image or the set
 of active pixels is small), cut into chunks traced on a 2-thread pool; each chunk has its own seeded
@@ -19,11 +22,17 @@ from typing import Callable
 
 import numpy as np
 
+from ..diagnostics import Diagnostic
 from ..parse import Scene
 from .compile import CompiledScene, compile_scene
 from .film import Film, pixel_slice
 from .integrator import PassStats, Tracer
-from .output import color_map, write_image
+from .output import color_map, write_image, write_outputs
+
+RenderProgress = Callable[[str, float, str], None]
+"""``progress(stage, fraction, detail)``: "compiling" at 0 (render_scene), then after every round of
+passes "sampling" (fraction 0..1, non-decreasing, below 1), and once at the end "done" at 1.0: the
+call of a :class:`vrtools.progress.ProgressBar`."""
 
 DEFAULT_SPP = 64
 MIN_ADAPTIVE_SPP = 16
@@ -41,8 +50,8 @@ class RenderSummary:
     mrays_per_s: float
     nonfinite: int              # NaN/Inf samples guarded (set to 0)
     stopped_by: str             # "spp", "time" or "noise"
-    warnings: list[str] = field(default_factory=list)
-    outputs: list[str] = field(default_factory=list)
+    warnings: list[Diagnostic] = field(default_factory=list)   # codes: vrtools.render.codes
+    outputs: list[str] = field(default_factory=list)           # files written (write_outputs)
     mean: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def line(self) -> str:
@@ -63,6 +72,11 @@ class RenderResult:
     summary: RenderSummary
     compiled: CompiledScene
     aovs: dict[str, np.ndarray] = field(default_factory=dict)   # albedo, normal (H, W, 3), depth (H, W, 1)
+
+    @property
+    def warnings(self) -> list[Diagnostic]:
+        """What the renderer approximated, ignored or could not read (``summary.warnings``)."""
+        return self.summary.warnings
 
 
 _PHI2 = 1.324717957244746  # the plastic number: R2 sequence step (Roberts 2018)
@@ -169,8 +183,11 @@ def _trace_round(tracer: Tracer, active: np.ndarray, first: int, k: int, w: int,
 
 def render_compiled(cs: CompiledScene, *, spp: int | None = None, time_limit: float | None = None,
                     noise_threshold: float | None = None, region: tuple[int, int, int, int] | None = None,
-                    seed: int = 0, progress: Callable[[int, int, float, float], None] | None = None,
+                    seed: int = 0, progress: RenderProgress | None = None,
                     max_depth: int = 64) -> RenderResult:
+    """Render a compiled scene: ``spp`` passes (DEFAULT_SPP when no limit is given), or until
+    ``time_limit`` seconds or every pixel's noise is below ``noise_threshold``; ``region`` (x0, y0,
+    x1, y1) limits the pixels traced. The image depends on ``seed`` only."""
     t_start = time.perf_counter()
     if spp is None and time_limit is None and noise_threshold is None:
         spp = DEFAULT_SPP
@@ -196,6 +213,7 @@ def render_compiled(cs: CompiledScene, *, spp: int | None = None, time_limit: fl
     shift = np.random.default_rng([seed, 1 << 20]).random((w * h, 2))
     lens_shift = np.random.default_rng([seed, 1 << 21]).random((w * h, 2))
     pool = ThreadPoolExecutor(max_workers=THREADS) if THREADS > 1 else None
+    region_px = active.size
     try:
         while passes < max_passes:
             k = _round_passes(active.size, max_passes - passes, noise_threshold is not None, passes,
@@ -215,7 +233,8 @@ def render_compiled(cs: CompiledScene, *, spp: int | None = None, time_limit: fl
                     stopped = "noise"
                     break
             if progress is not None:
-                progress(passes, int(active.size), elapsed, tracer.accel.rays / max(elapsed, 1e-9))
+                progress("sampling", *_progress(passes, spp, time_limit, noise_threshold, elapsed,
+                                                int(active.size), region_px, tracer.accel.rays))
             if time_limit is not None and elapsed >= time_limit:
                 stopped = "time"
                 break
@@ -230,22 +249,46 @@ def render_compiled(cs: CompiledScene, *, spp: int | None = None, time_limit: fl
     summary = RenderSummary(
         width=w, height=h, spp=passes, mean_spp=float(film.n.reshape(h, w)[region_mask].mean()),
         time_s=elapsed, compile_s=0.0, rays=tracer.accel.rays, mrays_per_s=tracer.accel.rays / max(elapsed, 1e-9) / 1e6,
-        nonfinite=stats.nonfinite, stopped_by=stopped, warnings=list(cs.warnings.items),
+        nonfinite=stats.nonfinite, stopped_by=stopped, warnings=list(cs.warnings.diagnostics),
         mean=tuple(float(x) for x in img[region_mask].mean(axis=0)))  # type: ignore[arg-type]
     count = np.maximum(film.n, 1)[:, None]
     aovs = {k: (v / count).reshape(h, w, v.shape[1]) for k, v in aov_sum.items()}
     nrm = aovs["normal"]
     length = np.linalg.norm(nrm, axis=2, keepdims=True)
     aovs["normal"] = np.where(length > 0, nrm / np.where(length > 0, length, 1), 0.0)
+    if progress is not None:
+        progress("done", 1.0, f"{passes} spp, {summary.mrays_per_s:.2f} Mrays/s")
     return RenderResult(img, film.variance() * scale * scale, film.n.reshape(h, w), summary, cs, aovs)
+
+
+def _progress(passes: int, spp: int | None, time_limit: float | None, noise_threshold: float | None,
+              elapsed: float, active: int, region_px: int, rays: int) -> tuple[float, str]:
+    """(fraction done, detail) after a round: the furthest of the passes against ``spp``, the time
+    against ``time_limit`` and the converged pixels against the region (each one non-decreasing),
+    short of 1 (only the end is 1); the detail says passes, active pixels, speed and time left."""
+    fractions, left = [], []
+    if spp is not None:
+        fractions.append(passes / spp)
+        left.append(elapsed / passes * (spp - passes))
+    if time_limit is not None:
+        fractions.append(elapsed / time_limit)
+        left.append(time_limit - elapsed)
+    if noise_threshold is not None:
+        fractions.append(1.0 - active / max(region_px, 1))
+    rem = f", ~{max(0.0, min(left)):.0f} s left" if left else ""
+    detail = f"{passes} spp, {active} px active, {rays / max(elapsed, 1e-9) / 1e6:.2f} Mrays/s{rem}"
+    return min(max(fractions, default=0.0), 0.999), detail
 
 
 def render_scene(scene: Scene, *, spp: int | None = None, time_limit: float | None = None,
                  noise_threshold: float | None = None, width: int | None = None, height: int | None = None,
                  region: tuple[int, int, int, int] | None = None, camera: str | None = None, seed: int = 0,
-                 base_dir: str = ".", progress: Callable[[int, int, float, float], None] | None = None
-                 ) -> RenderResult:
+                 base_dir: str = ".", progress: RenderProgress | None = None) -> RenderResult:
+    """Compile ``scene`` (files it names resolve against ``base_dir``) and render it once; see
+    :func:`render_compiled`. ``width`` alone keeps SettingsOutput's aspect ratio."""
     t0 = time.perf_counter()
+    if progress is not None:
+        progress("compiling", 0.0, "")
     cs = compile_scene(scene, camera=camera, width=width, height=height, base_dir=base_dir)
     t_compile = time.perf_counter() - t0
     res = render_compiled(cs, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold,
@@ -254,46 +297,17 @@ def render_scene(scene: Scene, *, spp: int | None = None, time_limit: float | No
     return res
 
 
-def _progress_bar(spp: int | None, time_limit: float | None) -> Callable[[int, int, float, float], None]:
-    def show(passes: int, active: int, elapsed: float, rays_per_s: float) -> None:
-        left = []
-        if spp:
-            left.append(elapsed / passes * (spp - passes))
-        if time_limit:
-            left.append(time_limit - elapsed)
-        rem = f", ~{max(0.0, min(left)):.0f} s left" if left else ""
-        frac = passes / spp if spp else (elapsed / time_limit if time_limit else 0.0)
-        bar = "#" * int(20 * min(frac, 1.0))
-        sys.stderr.write(f"\r[{bar:<20}] {passes} spp, {active} px active, {rays_per_s / 1e6:.2f} Mrays/s{rem}   ")
-        sys.stderr.flush()
-    return show
-
-
-def cli_render(scene_path: str, output: str | list[str], *, spp: int | None = None, time_limit: float | None = None,
-               noise_threshold: float | None = None, width: int | None = None, height: int | None = None,
-               region: tuple[int, int, int, int] | None = None, camera: str | None = None, seed: int = 0,
-               quiet: bool = False, half: bool = False) -> RenderSummary:
-    """Load, compile, render once and write ``output`` (one path or several; .exr: linear float
-    with albedo/N/Z/variance layers, 16-bit half floats with ``half``; .png/.jpg/...: colour-mapped). Warnings go to stderr unless ``quiet``; returns the summary."""
+def render_file(path: str, *, spp: int | None = None, time_limit: float | None = None,
+                noise_threshold: float | None = None, width: int | None = None, height: int | None = None,
+                region: tuple[int, int, int, int] | None = None, camera: str | None = None, seed: int = 0,
+                progress: RenderProgress | None = None) -> RenderResult:
+    """Load the scene file ``path`` and :func:`render_scene` it, the files it names resolved
+    against its folder (what ``vrtool render`` does before writing the images)."""
     from ..parse import load
-    scene = load(scene_path)
-    prog = None if quiet else _progress_bar(spp if spp is not None or time_limit or noise_threshold else DEFAULT_SPP,
-                                            time_limit)
-    res = render_scene(scene, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, width=width,
-                       height=height, region=region, camera=camera, seed=seed,
-                       base_dir=os.path.dirname(os.path.abspath(scene_path)), progress=prog)
-    if not quiet:
-        sys.stderr.write("\n")
-    for out in [output] if isinstance(output, str) else output:
-        aovs = {"albedo": res.aovs["albedo"], "N": res.aovs["normal"], "Z": res.aovs["depth"],
-                "variance": res.variance} if out.lower().endswith(".exr") else None
-        write_image(out, res.image, res.compiled.color_mapping, aovs=aovs, half=half)
-        res.summary.outputs.append(out)
-    if not quiet:
-        for msg in res.summary.warnings:
-            sys.stderr.write(f"warning: {msg}\n")
-    return res.summary
+    return render_scene(load(path), spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, width=width,
+                        height=height, region=region, camera=camera, seed=seed,
+                        base_dir=os.path.dirname(os.path.abspath(path)), progress=progress)
 
 
-__all__ = ["RenderResult", "RenderSummary", "cli_render", "color_map", "compile_scene", "render_compiled",
-           "render_scene", "tune_malloc"]
+__all__ = ["DEFAULT_SPP", "RenderProgress", "RenderResult", "RenderSummary", "color_map", "compile_scene",
+           "render_compiled", "render_file", "render_scene", "tune_malloc", "write_image", "write_outputs"]

@@ -50,7 +50,8 @@ from typing import Any
 import numpy as np
 
 from .bsdf import cos_sin_2pi, norm3
-from .params import Warnings, color, number, transform
+from ..vray.params import PluginView
+from .codes import APPROXIMATED, INCOMPLETE_SCENE, UNSUPPORTED_PARAMETER, UNSUPPORTED_PLUGIN, Warnings
 from .sky import LUMENS_PER_UNIT
 
 LENS_SHADERS = ("DomemasterStereo", "LatLongStereo")
@@ -386,16 +387,9 @@ class CameraSetup:
 def _active(scene: Any, kind: str) -> Any:
     """The first plugin of a settings type that affects rendering (dont_affect_settings off)."""
     for p in scene.of_type(kind):
-        if not int(number(p, "dont_affect_settings", Warnings(), 0)):
+        if not PluginView(p).flag("dont_affect_settings", 0):
             return p
     return None
-
-
-def _shader_params(p: Any, w: Warnings, defaults: dict[str, float]) -> dict[str, float]:
-    out = {}
-    for k, fb in defaults.items():
-        out[k] = number(p, k, w, fb)
-    return out
 
 
 DOME_DEFAULTS = {"camera": 0, "fov_angle": 180.0, "parallax_distance": 360.0, "separation": 6.5,
@@ -414,198 +408,223 @@ def _lens_shader(scene: Any, w: Warnings) -> tuple[str, dict[str, float]] | None
         return None
     p = shaders[0]
     if len(shaders) > 1:
-        w.add(f"{p.type} {p.name}: {len(shaders)} lens shaders; using the first")
+        w.add(INCOMPLETE_SCENE, p, f"{p.type} {p.name}: {len(shaders)} lens shaders; using the first")
     dome = p.type == "DomemasterStereo"
-    params = _shader_params(p, w, DOME_DEFAULTS if dome else LATLONG_DEFAULTS)
+    v = w.view(p)
+    params = {k: v.number(k, fb) for k, fb in (DOME_DEFAULTS if dome else LATLONG_DEFAULTS).items()}
     for k, fb in MAP_DEFAULTS.items():
         if k in params and abs(params[k] - fb) > 1e-9:
-            w.add(f"{p.type} {p.name}: '{k}' is not modelled; fixed at {fb} as in the published V-Ray shader")
+            w.add(UNSUPPORTED_PARAMETER, p, f"{p.type} {p.name}: '{k}' is not modelled; fixed at {fb} as in the "
+                  "published V-Ray shader", k)
     for k in p.names():
         if k not in params:
-            w.add(f"{p.type} {p.name}: parameter '{k}' is not modelled")
+            w.add(UNSUPPORTED_PARAMETER, p, f"{p.type} {p.name}: parameter '{k}' is not modelled", k)
     return ("domemaster" if dome else "latlong"), params
 
 
-def _view_fov(rv: Any, sc: Any, w: Warnings) -> float:
-    fov = number(rv, "fov", w, 0.7853982) if rv is not None else 0.7853982
+def _view_fov(rv: PluginView | None, sc: PluginView | None, w: Warnings) -> float:
+    fov = rv.number("fov", 0.7853982) if rv is not None else 0.7853982
     if sc is not None and "fov" in sc:
-        f2 = number(sc, "fov", w, -1.0)
+        f2 = sc.number("fov", -1.0)
         if f2 >= 0:
             if abs(f2 - fov) > 1e-6:
-                w.add(f"SettingsCamera {sc.name}: fov {f2:.6g} differs from RenderView's {fov:.6g}; "
-                      "using SettingsCamera's")
+                w.add(APPROXIMATED, sc.plugin, f"SettingsCamera {sc.plugin.name}: fov {f2:.6g} differs from "
+                      f"RenderView's {fov:.6g}; using SettingsCamera's", "fov")
             fov = f2
     return fov
 
 
-def _dof(scene: Any, pc: Any, w: Warnings, proj: str, ortho: bool) -> Lens | None:
-    dof = _active(scene, "SettingsCameraDof")
-    dof_on = dof is not None and bool(int(number(dof, "on", w, 0)))
-    pc_on = pc is not None and bool(int(number(pc, "use_dof", w, 0)))
+def _dof(scene: Any, pc: PluginView | None, w: Warnings, proj: str, ortho: bool) -> Lens | None:
+    dof_p = _active(scene, "SettingsCameraDof")
+    dof = w.view(dof_p) if dof_p is not None else None
+    dof_on = dof is not None and dof.flag("on", 0)
+    pc_on = pc is not None and pc.flag("use_dof", 0)
     if not (dof_on or pc_on):
         return None
     if proj != "pinhole" or ortho:
-        src = pc if pc_on else dof
-        w.add(f"{src.type} {src.name}: depth of field is rendered for the pinhole camera only; "
+        src = (pc if pc_on else dof).plugin   # type: ignore[union-attr]
+        w.add(APPROXIMATED, src, f"{src.type} {src.name}: depth of field is rendered for the pinhole camera only; "
               f"this {proj if not ortho else 'orthographic'} view is rendered sharp")
         return None
     if pc_on:
+        assert pc is not None
+        name = pc.plugin.name
         if dof_on:
-            w.add(f"SettingsCameraDof {dof.name}: conflicts with CameraPhysical {pc.name} use_dof; "
-                  "using the physical camera's")
+            w.add(INCOMPLETE_SCENE, dof_p, f"SettingsCameraDof {dof_p.name}: conflicts with CameraPhysical {name} "
+                  "use_dof; using the physical camera's")
         units = _active(scene, "SettingsUnitsInfo")
-        ms = number(units, "meters_scale", w, 1.0) if units is not None else 1.0
-        fl = number(pc, "focal_length", w, 40.0)
-        fn = max(number(pc, "f_number", w, 8.0), 1e-3)
+        ms = w.view(units).number("meters_scale", 1.0) if units is not None else 1.0
+        fl = pc.number("focal_length", 40.0)
+        fn = max(pc.number("f_number", 8.0), 1e-3)
         radius = 0.5 * fl / fn / 1000.0 / max(ms, 1e-300)
-        focus = number(pc, "focus_distance" if int(number(pc, "specify_focus", w, 0)) else "target_distance",
-                       w, 200.0)
-        blades = int(number(pc, "blades_num", w, 5)) if int(number(pc, "blades_enable", w, 0)) else 0
-        rot = number(pc, "blades_rotation", w, 0.0)
+        focus = pc.number("focus_distance" if pc.flag("specify_focus", 0) else "target_distance", 200.0)
+        blades = pc.integer("blades_num", 5) if pc.flag("blades_enable", 0) else 0
+        rot = pc.number("blades_rotation", 0.0)
         if blades and rot != 0:
-            w.add(f"CameraPhysical {pc.name}: blades_rotation taken in radians (an assumption)")
+            w.add(APPROXIMATED, pc.plugin, f"CameraPhysical {name}: blades_rotation taken in radians (an assumption)",
+                  "blades_rotation")
         for k, fb in (("center_bias", 0.0), ("anisotropy", 0.0), ("optical_vignetting", 0.0),
                       ("bmpaperture_enable", 0)):
-            if abs(number(pc, k, w, fb) - fb) > 1e-9:
-                w.add(f"CameraPhysical {pc.name}: '{k}' is not rendered (plain thin lens)")
-        w.add(f"CameraPhysical {pc.name}: depth of field as a thin lens of diameter focal_length / f_number "
-              f"= {2 * radius:.4g} scene units (meters_scale {ms:g}), focused at {focus:g}")
+            if abs(pc.number(k, fb) - fb) > 1e-9:
+                w.add(UNSUPPORTED_PARAMETER, pc.plugin, f"CameraPhysical {name}: '{k}' is not rendered (plain thin "
+                      "lens)", k)
+        w.add(APPROXIMATED, pc.plugin, f"CameraPhysical {name}: depth of field as a thin lens of diameter "
+              f"focal_length / f_number = {2 * radius:.4g} scene units (meters_scale {ms:g}), focused at {focus:g}")
     else:
-        radius = 0.5 * number(dof, "aperture", w, 5.0)
-        focus = number(dof, "focal_dist", w, 200.0)
-        blades = int(number(dof, "sides_num", w, 5)) if int(number(dof, "sides_on", w, 0)) else 0
-        rot = np.radians(number(dof, "rotation", w, 0.0))
+        assert dof is not None
+        name = dof.plugin.name
+        radius = 0.5 * dof.number("aperture", 5.0)
+        focus = dof.number("focal_dist", 200.0)
+        blades = dof.integer("sides_num", 5) if dof.flag("sides_on", 0) else 0
+        rot = np.radians(dof.number("rotation", 0.0))
         if blades and rot != 0:
-            w.add(f"SettingsCameraDof {dof.name}: rotation taken in degrees (an assumption)")
+            w.add(APPROXIMATED, dof_p, f"SettingsCameraDof {name}: rotation taken in degrees (an assumption)",
+                  "rotation")
         for k in ("center_bias", "anisotropy"):
-            if abs(number(dof, k, w, 0.0)) > 1e-9:
-                w.add(f"SettingsCameraDof {dof.name}: '{k}' is not rendered (plain thin lens)")
-        w.add(f"SettingsCameraDof {dof.name}: 'aperture' taken as the lens diameter in scene units "
-              "(V-Ray's documentation only says 'size')")
+            if abs(dof.number(k, 0.0)) > 1e-9:
+                w.add(UNSUPPORTED_PARAMETER, dof_p, f"SettingsCameraDof {name}: '{k}' is not rendered (plain thin "
+                      "lens)", k)
+        w.add(APPROXIMATED, dof_p, f"SettingsCameraDof {name}: 'aperture' taken as the lens diameter in scene units "
+              "(V-Ray's documentation only says 'size')", "aperture")
     if focus <= 0 or radius <= 0:
         return None
     return Lens(radius=radius, focus=focus, blades=blades, rotation=rot)
 
 
-def _exposure(scene: Any, pc: Any, w: Warnings) -> tuple[np.ndarray, float]:
+def _exposure(scene: Any, pc: PluginView, w: Warnings) -> tuple[np.ndarray, float]:
     """(3,) multiplier of the film (image units) and vignetting amount of the physical camera's
     exposure: the photographic relation for cd/m^2 times CD_PER_IMAGE_UNIT."""
-    mode = int(number(pc, "exposure", w, 1))
+    name = pc.plugin.name
+    mode = pc.integer("exposure", 1)
     if mode == 0:
         return np.ones(3), 0.0
     if mode == 2:
-        k = ev_exposure(number(pc, "exposure_value", w, 0.0))
+        k = ev_exposure(pc.number("exposure_value", 0.0))
     else:
-        kind = int(number(pc, "type", w, 0))
+        kind = pc.integer("type", 0)
         units = _active(scene, "SettingsUnitsInfo")
-        frame = number(units, "seconds_scale", w, 1.0) if units is not None else 1.0
+        frame = w.view(units).number("seconds_scale", 1.0) if units is not None else 1.0
         if kind == 1:
-            t = number(pc, "shutter_angle", w, 180.0) / 360.0 * frame
+            t = pc.number("shutter_angle", 180.0) / 360.0 * frame
         elif kind == 2:
-            t = max(frame - number(pc, "latency", w, 0.0), 0.0)
-            w.add(f"CameraPhysical {pc.name}: video camera exposure time taken as the frame time minus latency")
+            t = max(frame - pc.number("latency", 0.0), 0.0)
+            w.add(APPROXIMATED, pc.plugin, f"CameraPhysical {name}: video camera exposure time taken as the frame "
+                  "time minus latency", "latency")
         else:
-            t = 1.0 / max(number(pc, "shutter_speed", w, 300.0), 1e-12)
-        k = physical_exposure(max(number(pc, "f_number", w, 8.0), 1e-3), t, number(pc, "ISO", w, 200.0))
+            t = 1.0 / max(pc.number("shutter_speed", 300.0), 1e-12)
+        k = physical_exposure(max(pc.number("f_number", 8.0), 1e-3), t, pc.number("ISO", 200.0))
     k *= CD_PER_IMAGE_UNIT
-    w.add(f"CameraPhysical {pc.name}: exposure x{k:.4g} from the standard photographic relation "
-          f"t*ISO/(120*N^2) for cd/m^2 times {CD_PER_IMAGE_UNIT:g} cd/m^2 per image unit (V-Ray's own "
+    w.add(APPROXIMATED, pc.plugin, f"CameraPhysical {name}: exposure x{k:.4g} from the standard photographic "
+          f"relation t*ISO/(120*N^2) for cd/m^2 times {CD_PER_IMAGE_UNIT:g} cd/m^2 per image unit (V-Ray's own "
           "constant is not published), white balance as a hue-only gain, vignetting as cos^4")
-    gain = white_balance_gain(color(pc, "white_balance", w, (1.0, 1.0, 1.0)))
-    return k * gain, max(number(pc, "vignetting", w, 1.0), 0.0)
+    gain = white_balance_gain(pc.color("white_balance", (1.0, 1.0, 1.0)))
+    return k * gain, max(pc.number("vignetting", 1.0), 0.0)
 
 
 def _image_size(scene: Any, w: Warnings, width: int | None, height: int | None) -> tuple[int, int]:
-    so = scene.of_type("SettingsOutput")
-    iw = int(width or (number(so[0], "img_width", w, 640) if so else 640))
-    ih = int(height or (number(so[0], "img_height", w, 480) if so else 480))
+    so_all = scene.of_type("SettingsOutput")
+    so = w.view(so_all[0]) if so_all else None
+    iw = int(width or (so.integer("img_width", 640) if so else 640))
+    ih = int(height or (so.integer("img_height", 480) if so else 480))
     if width and not height and so:
-        ih = max(1, round(width * number(so[0], "img_height", w, 480) / number(so[0], "img_width", w, 640)))
+        ih = max(1, round(width * so.number("img_height", 480) / so.number("img_width", 640)))
     if iw <= 0 or ih <= 0:
         raise ValueError(f"bad image size {iw}x{ih}")
     return iw, ih
 
 
-def camera_from_scene(scene: Any, rv: Any, w: Warnings, *, width: int | None = None,
+def camera_from_scene(scene: Any, rv_plugin: Any, w: Warnings, *, width: int | None = None,
                       height: int | None = None) -> CameraSetup:
-    """The camera of a scene: RenderView ``rv`` (None: the default camera), SettingsCamera, a
+    """The camera of a scene: RenderView ``rv_plugin`` (None: the default camera), SettingsCamera, a
     Domemaster3D lens shader, CameraPhysical / SettingsCameraDof; image size from SettingsOutput."""
-    cm = transform(rv) if rv is not None else np.eye(4)
-    ortho = bool(int(number(rv, "orthographic", w, 0))) if rv is not None else False
-    ow = number(rv, "orthographicWidth", w, 1.0) if rv is not None else 1.0
+    rv = w.view(rv_plugin) if rv_plugin is not None else None
+    cm = rv.transform() if rv is not None else np.eye(4)
+    ortho = rv.flag("orthographic", 0) if rv is not None else False
+    ow = rv.number("orthographicWidth", 1.0) if rv is not None else 1.0
     iw, ih = _image_size(scene, w, width, height)
     clip = None
     if rv is not None:
-        if abs(number(rv, "zoom", w, 1.0) - 1.0) > 1e-9:
-            w.add(f"RenderView {rv.name}: zoom is not rendered")
-        if int(number(rv, "clipping", w, 0)):
-            clip = (max(number(rv, "clipping_near", w, 0.0), 0.0), number(rv, "clipping_far", w, 1e30))
-        if int(number(rv, "stereo_on", w, 0)):
-            w.add(f"RenderView {rv.name}: stereo rendering is not supported; one centred view is rendered")
+        if abs(rv.number("zoom", 1.0) - 1.0) > 1e-9:
+            w.add(UNSUPPORTED_PARAMETER, rv_plugin, f"RenderView {rv_plugin.name}: zoom is not rendered", "zoom")
+        if rv.flag("clipping", 0):
+            clip = (max(rv.number("clipping_near", 0.0), 0.0), rv.number("clipping_far", 1e30))
+        if rv.flag("stereo_on", 0):
+            w.add(UNSUPPORTED_PARAMETER, rv_plugin, f"RenderView {rv_plugin.name}: stereo rendering is not supported; "
+                  "one centred view is rendered", "stereo_on")
     for p in scene.of_type("VRayStereoscopicSettings"):
-        w.add(f"VRayStereoscopicSettings {p.name}: stereo rendering is not supported; one centred view is rendered")
-    sc = _active(scene, "SettingsCamera")
-    pc = _active(scene, "CameraPhysical")
+        w.add(UNSUPPORTED_PLUGIN, p, f"VRayStereoscopicSettings {p.name}: stereo rendering is not supported; one "
+              "centred view is rendered")
+    sc_p, pc_p = _active(scene, "SettingsCamera"), _active(scene, "CameraPhysical")
+    sc = w.view(sc_p) if sc_p is not None else None
+    pc = w.view(pc_p) if pc_p is not None else None
     fov = _view_fov(rv, sc, w)
     proj, vfov, shader = "pinhole", np.pi, {}
-    kind = int(number(sc, "type", w, 0)) if sc is not None else 0
-    if sc is not None and int(number(sc, "override_resolution", w, 0)):
-        w.add(f"SettingsCamera {sc.name}: override_resolution is not applied")
+    kind = sc.integer("type", 0) if sc is not None else 0
+    if sc is not None and sc.flag("override_resolution", 0):
+        w.add(UNSUPPORTED_PARAMETER, sc_p, f"SettingsCamera {sc_p.name}: override_resolution is not applied",
+              "override_resolution")
     ls = _lens_shader(scene, w)
     if ls is not None:
         proj, shader = ls
         ortho = False
         if kind != 0:
-            w.add(f"SettingsCamera {sc.name}: type {kind} is replaced by the {proj} lens shader")
+            w.add(APPROXIMATED, sc_p, f"SettingsCamera {sc_p.name}: type {kind} is replaced by the {proj} lens shader",
+                  "type")
     elif kind == 9:
+        assert sc is not None
         proj = "spherical"
-        h_deg = number(sc, "height", w, 400.0)
+        h_deg = sc.number("height", 400.0)
         if h_deg > 180.0:
-            w.add(f"SettingsCamera {sc.name}: spherical panorama height {h_deg:g} degrees capped at 180")
+            w.add(APPROXIMATED, sc_p, f"SettingsCamera {sc_p.name}: spherical panorama height {h_deg:g} degrees "
+                  "capped at 180", "height")
         vfov = np.radians(min(h_deg, 180.0))
     elif kind == 1:
         proj = "spherical"
         vfov = fov * ih / iw
-        w.add(f"SettingsCamera {sc.name}: type 1 (spherical) rendered as an equirectangular mapping with "
-              "square angular pixels (an approximation)")
+        w.add(APPROXIMATED, sc_p, f"SettingsCamera {sc_p.name}: type 1 (spherical) rendered as an equirectangular "
+              "mapping with square angular pixels (an approximation)", "type")
     elif kind == 10:
         proj = "cube"
-        w.add(f"SettingsCamera {sc.name}: cube 6x1 face order +X,-X,+Y,-Y,+Z,-Z (camera space, seen from "
-              "inside) is an assumption; V-Ray's order is not documented in the reference")
+        w.add(APPROXIMATED, sc_p, f"SettingsCamera {sc_p.name}: cube 6x1 face order +X,-X,+Y,-Y,+Z,-Z (camera space, "
+              "seen from inside) is an assumption; V-Ray's order is not documented in the reference", "type")
         if iw != 6 * ih:
-            w.add(f"SettingsCamera {sc.name}: cube 6x1 image is {iw}x{ih}, not 6:1; faces are stretched")
+            w.add(APPROXIMATED, sc_p, f"SettingsCamera {sc_p.name}: cube 6x1 image is {iw}x{ih}, not 6:1; faces are "
+                  "stretched")
     elif kind not in (0, 8):
-        w.add(f"SettingsCamera {sc.name}: type {kind} rendered as a pinhole camera")
+        w.add(APPROXIMATED, sc_p, f"SettingsCamera {sc_p.name}: type {kind} rendered as a pinhole camera", "type")
     if proj != "pinhole":
         ortho = False
     exposure, vign = np.ones(3), 0.0
     if pc is not None:
-        if int(number(pc, "specify_fov", w, 0)):
-            fov = number(pc, "fov", w, 1.5707964)
+        name = pc_p.name
+        if pc.flag("specify_fov", 0):
+            fov = pc.number("fov", 1.5707964)
         else:
-            fw, fl = number(pc, "film_width", w, 36.0), number(pc, "focal_length", w, 40.0)
+            fw, fl = pc.number("film_width", 36.0), pc.number("focal_length", 40.0)
             f_lens = 2.0 * np.arctan(fw / (2.0 * max(fl, 1e-9)))
             if proj == "pinhole" and abs(f_lens - fov) > 0.01 * fov:
-                w.add(f"CameraPhysical {pc.name}: film_width/focal_length give fov {f_lens:.4g} but the view "
-                      f"has {fov:.4g}; using the view's (specify_fov is off)")
-        zoom = number(pc, "zoom_factor", w, 1.0)
+                w.add(INCOMPLETE_SCENE, pc_p, f"CameraPhysical {name}: film_width/focal_length give fov {f_lens:.4g} "
+                      f"but the view has {fov:.4g}; using the view's (specify_fov is off)", "specify_fov")
+        zoom = pc.number("zoom_factor", 1.0)
         if proj == "pinhole" and zoom > 0 and abs(zoom - 1.0) > 1e-9:
             fov = 2.0 * np.arctan(np.tan(0.5 * fov) / zoom)
         for k in ("distortion", "lens_shift", "horizontal_shift", "horizontal_offset", "vertical_offset"):
-            if abs(number(pc, k, w, 0.0)) > 1e-9:
-                w.add(f"CameraPhysical {pc.name}: '{k}' is not rendered")
-        if int(number(pc, "use_moblur", w, 0)):
-            w.add(f"CameraPhysical {pc.name}: camera motion blur is not rendered")
+            if abs(pc.number(k, 0.0)) > 1e-9:
+                w.add(UNSUPPORTED_PARAMETER, pc_p, f"CameraPhysical {name}: '{k}' is not rendered", k)
+        if pc.flag("use_moblur", 0):
+            w.add(UNSUPPORTED_PARAMETER, pc_p, f"CameraPhysical {name}: camera motion blur is not rendered",
+                  "use_moblur")
         exposure, vign = _exposure(scene, pc, w)
         if vign > 0 and (proj != "pinhole" or ortho):
-            w.add(f"CameraPhysical {pc.name}: vignetting is applied to the pinhole camera only")
+            w.add(APPROXIMATED, pc_p, f"CameraPhysical {name}: vignetting is applied to the pinhole camera only",
+                  "vignetting")
     lens = _dof(scene, pc, w, proj, ortho)
     cam = Camera(cm[:3, 3].copy(), camera_axes(cm[:3, :3]), fov, ortho, ow, iw, ih, projection=proj,
                  vfov=vfov, lens=lens, shader=shader, vignetting=vign)
     if clip is not None:
         if proj != "pinhole" or cam.lens is not None:
-            w.add(f"RenderView {rv.name}: clipping planes measured along each ray (not the view axis) for "
-                  f"a {proj}{' thin-lens' if cam.lens is not None else ''} camera")
+            w.add(APPROXIMATED, rv_plugin, f"RenderView {rv_plugin.name}: clipping planes measured along each ray (not "
+                  f"the view axis) for a {proj}{' thin-lens' if cam.lens is not None else ''} camera", "clipping")
         cam = replace(cam, clip=clip)
     return CameraSetup(cam, cm, np.asarray(exposure, np.float64))
 

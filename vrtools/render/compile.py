@@ -16,7 +16,8 @@ from .camera import LENS_SHADERS, Camera, camera_from_scene
 from .emitters import LightDesc, scene_lights
 from .geometry import mesh_of, scene_placements
 from .materials import MaterialCompiler, Materials
-from .params import GREY, Warnings, color, number, referenced, value
+from ..vray.params import GREY
+from .codes import APPROXIMATED, INCOMPLETE_SCENE, UNSUPPORTED_PARAMETER, UNSUPPORTED_PLUGIN, Warnings
 
 __all__ = ["CompiledScene", "LightDesc", "Warnings", "compile_scene"]
 
@@ -56,10 +57,12 @@ def _pick_camera(scene: Scene, name: str | None, w: Warnings) -> Any:
             raise ValueError(f"no RenderView named {name!r} (have: {', '.join(v.name for v in views) or 'none'})")
         return scene[name]
     if not views:
-        w.add("RenderView: the scene has none; using the default camera at the origin looking down -Z")
+        w.add(INCOMPLETE_SCENE, None, "RenderView: the scene has none; using the default camera at the origin "
+              "looking down -Z")
         return None
     if len(views) > 1:
-        w.add(f"RenderView: {len(views)} cameras; using the first, {views[0].name} (choose with --camera)")
+        w.add(INCOMPLETE_SCENE, views[0],
+              f"RenderView: {len(views)} cameras; using the first, {views[0].name} (choose with --camera)")
     return views[0]
 
 
@@ -69,15 +72,13 @@ def compile_scene(scene: Scene, *, camera: str | None = None, width: int | None 
     from ..schema import spec as _spec
     for p in scene.live_plugins():
         if _spec(p.type) is None and p.type not in LENS_SHADERS:
-            w.add(f"{p.type} {p.label}: not a plugin vrtools knows (a lens shader or third-party "
-                  "plugin?); it is ignored")
+            w.add(UNSUPPORTED_PLUGIN, p, f"{p.type} {p.label}: not a plugin vrtools knows (a lens shader or "
+                  "third-party plugin?); it is ignored")
     units = scene.of_type("SettingsUnitsInfo")
     up = np.array([0.0, 0.0, 1.0])
     if units:
-        u = value(units[0], "scene_upDir")
-        if u is not None:
-            up = np.asarray(u.array, dtype=np.float64)
-            up = up / max(np.linalg.norm(up), 1e-300)
+        up = w.view(units[0]).vector("scene_upDir", up)
+        up = up / max(np.linalg.norm(up), 1e-300)
     # camera
     rv = _pick_camera(scene, camera, w)
     view = camera_from_scene(scene, rv, w, width=width, height=height)
@@ -100,16 +101,17 @@ def compile_scene(scene: Scene, *, camera: str | None = None, width: int | None 
         vw = v @ m[:3, :3].T + m[:3, 3]
         tri = vw[f]
         tris.append(tri)
-        chans.append((node.name, getattr(mesh, "channels", {}), m[:3, :3]))
+        chans.append((node, getattr(mesh, "channels", {}), m[:3, :3]))
         fogs.append((node_volume(scene, node, w), len(f)))
         mref = pl.material
         if mref is None:
-            w.add(f"Node {node.name}: no material; rendered as grey diffuse (0.5)")
+            w.add(INCOMPLETE_SCENE, node, f"Node {node.name}: no material; rendered as grey diffuse (0.5)")
         mid = mc.resolve(mref) if mref is not None else mc.default()
         if isinstance(mid, tuple):
             _, id_list, sub = mid
             if ids is None:
-                w.add(f"Node {node.name}: MtlMulti without face_mtlIDs; using its first material")
+                w.add(INCOMPLETE_SCENE, node, f"Node {node.name}: MtlMulti without face_mtlIDs; using its first "
+                      "material")
                 mats.append(np.full(len(f), sub[0], np.int32))
             else:
                 lut = dict(zip(id_list, sub))
@@ -156,29 +158,32 @@ def compile_scene(scene: Scene, *, camera: str | None = None, width: int | None 
     cam: Camera = view.camera.moved(-center)
     # settings
     gi = scene.of_type("SettingsGI")
-    gi_on = bool(int(number(gi[0], "on", w, 0))) if gi else False
+    gi_on = w.view(gi[0]).flag("on", 0) if gi else False
     from .environment import attach_environments, settings_environment
     envs = settings_environment(scene, w, base_dir)          # bg/gi/reflect/refract slots
     attach_environments(scene, lights, envs, w, base_dir, up, gi_on)   # dome maps, gi as a dome
     if not lights:
-        w.add("scene: no supported, enabled light; the image shows only emission and background")
+        w.add(INCOMPLETE_SCENE, None, "scene: no supported, enabled light; the image shows only emission and "
+              "background")
     bg = envs.bg.const if envs.bg is not None and envs.bg.is_constant else np.zeros(3)
     cmap = {"type": 0.0, "gamma": 1.0, "adaptation_only": 0.0, "dark_mult": 1.0, "bright_mult": 1.0}
     cms = scene.of_type("SettingsColorMapping")
     if cms:
+        c, cv = cms[0], w.view(cms[0])
         for k in cmap:
-            cmap[k] = number(cms[0], k, w, cmap[k])
+            cmap[k] = cv.number(k, cmap[k])
         if int(cmap["type"]) not in (0, 6):
-            w.add(f"SettingsColorMapping {cms[0].name}: type {int(cmap['type'])} rendered as linear (0)")
+            w.add(APPROXIMATED, c, f"SettingsColorMapping {c.name}: type {int(cmap['type'])} rendered as linear (0)",
+                  "type")
             cmap["type"] = 0.0
-        c = cms[0]
-        if int(number(c, "clamp_output", w, 0)):
-            cmap["clamp_level"] = number(c, "clamp_level", w, 1.0)   # the display image is clamped there
-        if int(number(c, "linearWorkflow", w, 0)):
-            w.add(f"SettingsColorMapping {c.name}: linearWorkflow=1 (legacy) is ignored: input colours are "
-                  "not inverse-gamma corrected")
-        if not int(number(c, "affect_background", w, 1)):
-            w.add(f"SettingsColorMapping {c.name}: affect_background=0 is ignored (the background is mapped too)")
+        if cv.flag("clamp_output", 0):
+            cmap["clamp_level"] = cv.number("clamp_level", 1.0)   # the display image is clamped there
+        if cv.flag("linearWorkflow", 0):
+            w.add(UNSUPPORTED_PARAMETER, c, f"SettingsColorMapping {c.name}: linearWorkflow=1 (legacy) is ignored: "
+                  "input colours are not inverse-gamma corrected", "linearWorkflow")
+        if not cv.flag("affect_background", 1):
+            w.add(UNSUPPORTED_PARAMETER, c, f"SettingsColorMapping {c.name}: affect_background=0 is ignored (the "
+                  "background is mapped too)", "affect_background")
     mats_arr = mc.m.arrays() if mc.m.names else Materials().arrays()
     if not mc.m.names:
         mats_arr = Materials()
@@ -216,7 +221,7 @@ def uvw_tables(chans: list[tuple], mats: list[np.ndarray], m: Materials, w: Warn
     out: dict[int, np.ndarray] = {}
     for c in sorted(set().union(*need.values())):
         parts = []
-        for (node_name, ch, _), mid in zip(chans, mats):
+        for (node, ch, _), mid in zip(chans, mats):
             key = next(iter(ch), None) if c == -1 else c
             if key in ch:
                 uvw, fc = ch[key]
@@ -225,8 +230,9 @@ def uvw_tables(chans: list[tuple], mats: list[np.ndarray], m: Materials, w: Warn
             parts.append(np.full((len(mid), 3, 3), np.nan, np.float32))
             used = set().union(*(expand(int(i)) for i in np.unique(mid))) if len(mid) else set()
             if c in used:
-                w.add(f"Node {node_name}: its mesh has {'no map channel' if c == -1 else f'no map channel {c}'} "
-                      "for its textured material; the texture shows its nouvw_color there")
+                w.add(INCOMPLETE_SCENE, node, f"Node {node.name}: its mesh has "
+                      f"{'no map channel' if c == -1 else f'no map channel {c}'} for its textured material; the "
+                      "texture shows its nouvw_color there")
         out[c] = np.concatenate(parts).astype(np.float32) if parts else np.zeros((0, 3, 3), np.float32)
     return out
 
@@ -246,16 +252,17 @@ def node_volume(scene: Scene, node: Any, w: Warnings) -> np.ndarray | None:
     """Absorption per scene unit of a Node's ``volume``: VolumeFog as Beer's law with transmittance
     color ^ (color_mult * distance) inside the object (the convention BRDFVRayMtl's fog uses; an
     assumption for VolumeFog, warned); other volume plugins are not rendered (warned)."""
-    vol = referenced(scene, value(node, "volume")) if "volume" in node else None
+    vol = w.view(node).follow("volume") if "volume" in node else None
     if vol is None:
         return None
     if vol.type != "VolumeFog":
-        w.add(f"{vol.type} {vol.name}: volumes other than VolumeFog are not rendered")
+        w.add(UNSUPPORTED_PLUGIN, vol, f"{vol.type} {vol.name}: volumes other than VolumeFog are not rendered")
         return None
-    col = color(vol, "color", w, (1, 1, 1))
-    mult = max(number(vol, "color_mult", w, 1.0), 0.0)
-    w.add(f"VolumeFog {vol.name}: rendered as absorption only, transmittance color ^ (color_mult x distance "
-          "in scene units) (an assumption; no scattering or emission)")
+    vv = w.view(vol)
+    col = vv.color("color", (1, 1, 1))
+    mult = max(vv.number("color_mult", 1.0), 0.0)
+    w.add(APPROXIMATED, vol, f"VolumeFog {vol.name}: rendered as absorption only, transmittance color ^ (color_mult "
+          "x distance in scene units) (an assumption; no scattering or emission)")
     return -np.log(np.clip(col, 1e-6, 1.0)) * mult
 
 

@@ -27,7 +27,9 @@ import numpy as np
 
 from ..parse import AColor, Color, Matrix, OutputRef, PluginRef, Scene
 from ..vray.bitmap import Transfer, transfer
-from .params import Warnings, number, value
+from ..vray.params import PluginView
+from .codes import (APPROXIMATED, BAD_VALUE, INCOMPLETE_SCENE, UNREADABLE_INPUT, UNSUPPORTED_PARAMETER,
+                    UNSUPPORTED_PLUGIN, Warnings)
 
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 _IMAGE_CACHE: dict[tuple[str, float, Transfer], np.ndarray] = {}
@@ -272,11 +274,12 @@ def function_environment(fn: Callable[[np.ndarray], np.ndarray], rot: np.ndarray
 
 # -- scene values -> environments --------------------------------------------------------------
 
-def _orthonormal(m: np.ndarray, who: str, w: Warnings) -> np.ndarray:
+def _orthonormal(m: np.ndarray, uvw: Any, w: Warnings) -> np.ndarray:
     u, s, vt = np.linalg.svd(m)
     r = u @ vt
     if np.max(np.abs(s - 1.0)) > 1e-3:
-        w.add(f"{who}: uvw_matrix is not a rotation; its scale/shear is ignored")
+        w.add(APPROXIMATED, uvw, f"UVWGenEnvironment {uvw.name}: uvw_matrix is not a rotation; its scale/shear is "
+              "ignored", "uvw_matrix")
     return r
 
 
@@ -294,7 +297,7 @@ def load_image(path: str, buf: Any, w: Warnings) -> np.ndarray | None:
         px = np.asarray(ib.get_pixels(oiio.FLOAT), dtype=np.float64)
         is_float = ib.spec().format.basetype in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE)
     except Exception as exc:  # noqa: BLE001 - an unreadable image is a warning, not a crash
-        w.add(f"BitmapBuffer {buf.name}: cannot read '{path}' ({exc})")
+        w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: cannot read '{path}' ({exc})", "file")
         return None
     if px.ndim == 2:
         px = px[:, :, None]
@@ -311,27 +314,28 @@ class EnvResolver:
         self.scene, self.w, self.base_dir = scene, w, base_dir
         self.cache: dict[Any, Environment | None] = {}
 
-    def resolve(self, val: Any, who: str, max_table: int = 512) -> Environment | None:
-        """An environment for a colour / texture value, or None when absent or black."""
+    def resolve(self, val: Any, who: str, owner: Any = None, max_table: int = 512) -> Environment | None:
+        """An environment for a colour / texture value (``who``: the slot as messages name it, of the
+        plugin ``owner``), or None when absent or black."""
         if isinstance(val, (Color, AColor)):
             c = np.asarray(val.array, np.float64)[:3]
             return Environment(color=c, name=who) if c.max() > 0 else None
         if isinstance(val, (int, float)) and not isinstance(val, bool):
             return Environment(color=np.full(3, float(val)), name=who) if val > 0 else None
         if isinstance(val, OutputRef):
-            self.w.add(f"{who}: output '{val.output}' of {val.plugin} read as its main colour")
+            self.w.add(APPROXIMATED, owner, f"{who}: output '{val.output}' of {val.plugin} read as its main colour")
             val = PluginRef(val.plugin)
         if not isinstance(val, PluginRef):
             return None
         key = (val.name, max_table)
         if key not in self.cache:
-            self.cache[key] = self._plugin(val, who, max_table)
+            self.cache[key] = self._plugin(val, who, owner, max_table)
         return self.cache[key]
 
-    def _plugin(self, ref: PluginRef, who: str, max_table: int) -> Environment | None:
+    def _plugin(self, ref: PluginRef, who: str, owner: Any, max_table: int) -> Environment | None:
         p = self.scene.get(ref.name)
         if p is None:
-            self.w.add(f"{who}: texture {ref.name} is not in the scene; ignored")
+            self.w.add(INCOMPLETE_SCENE, owner, f"{who}: texture {ref.name} is not in the scene; ignored")
             return None
         if p.type == "TexSky":
             from .sky import sky_from_plugin
@@ -342,57 +346,64 @@ class EnvResolver:
             env = self._bitmap(p, max_table)
             if env is not None:
                 return env
-        return self._constant(p, ref, who)
+        return self._constant(p, ref, who, owner)
 
     def _bitmap(self, p: Any, max_table: int) -> Environment | None:
-        buf_ref = value(p, "bitmap")
+        w, v = self.w, self.w.view(p)
+        buf_ref = v.value("bitmap")
         buf = self.scene.get(buf_ref.name) if isinstance(buf_ref, PluginRef) else None
         if buf is None or buf.type != "BitmapBuffer":
-            self.w.add(f"TexBitmap {p.name}: no BitmapBuffer; using its constant colour")
+            w.add(INCOMPLETE_SCENE, p, f"TexBitmap {p.name}: no BitmapBuffer; using its constant colour", "bitmap")
             return None
-        path = str(value(buf, "file") or "")
+        path = str(w.view(buf).value("file") or "")
         full = path if os.path.isabs(path) else os.path.join(self.base_dir, path)
         if not path or not os.path.isfile(full):
-            self.w.add(f"BitmapBuffer {buf.name}: file '{path}' not found")
+            w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: file '{path}' not found", "file")
             return None
-        img = load_image(full, buf, self.w)
+        img = load_image(full, buf, w)
         if img is None:
             return None
-        mult = _const_color(value(p, "color_mult"), (1, 1, 1), f"TexBitmap {p.name}: color_mult", self.w)
-        off = _const_color(value(p, "color_offset"), (0, 0, 0), f"TexBitmap {p.name}: color_offset", self.w)
+        mult = _const_color(v, "color_mult", (1, 1, 1), w)
+        off = _const_color(v, "color_offset", (0, 0, 0), w)
         img = img * mult + off
-        if int(number(p, "placement_type", self.w, 0)) != 0:
-            self.w.add(f"TexBitmap {p.name}: placement_type is ignored in an environment")
+        if v.integer("placement_type", 0) != 0:
+            w.add(UNSUPPORTED_PARAMETER, p, f"TexBitmap {p.name}: placement_type is ignored in an environment",
+                  "placement_type")
         rot = np.eye(3)
-        uvw_ref = value(p, "uvwgen")
+        uvw_ref = v.value("uvwgen")
         uvw = self.scene.get(uvw_ref.name) if isinstance(uvw_ref, PluginRef) else None
         if uvw is None or uvw.type != "UVWGenEnvironment":
-            self.w.add(f"TexBitmap {p.name}: environment lookup without a UVWGenEnvironment; mapped spherically")
+            w.add(APPROXIMATED, p, f"TexBitmap {p.name}: environment lookup without a UVWGenEnvironment; mapped "
+                  "spherically", "uvwgen")
         else:
-            mt = str(value(uvw, "mapping_type") or "spherical")
+            uv = w.view(uvw)
+            mt = str(uv.value("mapping_type") or "spherical")
             if mt != "spherical":
-                self.w.add(f"UVWGenEnvironment {uvw.name}: mapping_type '{mt}' rendered as 'spherical'")
-            m = value(uvw, "uvw_matrix")
+                w.add(APPROXIMATED, uvw, f"UVWGenEnvironment {uvw.name}: mapping_type '{mt}' rendered as 'spherical'",
+                      "mapping_type")
+            m = uv.value("uvw_matrix")
             if isinstance(m, Matrix):
-                rot = _orthonormal(np.asarray(m.array, np.float64), f"UVWGenEnvironment {uvw.name}", self.w)
-            t = value(uvw, "uvw_transform")
+                rot = _orthonormal(np.asarray(m.array, np.float64), uvw, w)
+            t = uv.value("uvw_transform")
             if t is not None and hasattr(t, "to_4x4") and not np.allclose(t.to_4x4(), np.eye(4)):
-                self.w.add(f"UVWGenEnvironment {uvw.name}: uvw_transform is ignored")
-        self.w.add(f"TexBitmap {p.name}: environment map looked up at the nearest texel (no filtering)")
+                w.add(UNSUPPORTED_PARAMETER, uvw, f"UVWGenEnvironment {uvw.name}: uvw_transform is ignored",
+                      "uvw_transform")
+        w.add(APPROXIMATED, p, f"TexBitmap {p.name}: environment map looked up at the nearest texel (no filtering)")
         return image_environment(img, rot=rot, max_table=max_table, name=f"TexBitmap {p.name}")
 
-    def _constant(self, p: Any, ref: PluginRef, who: str) -> Environment | None:
+    def _constant(self, p: Any, ref: PluginRef, who: str, owner: Any) -> Environment | None:
         try:
             from .textures import TextureEvaluator
-            c = TextureEvaluator(self.scene, self.w.add, self.base_dir).color(ref)
+            c = TextureEvaluator(self.scene, self.w, self.base_dir).color(ref)
         except Exception as exc:  # noqa: BLE001 - a texture helper failure must not stop the render
-            self.w.add(f"{who}: texture {p.type} {p.name} could not be evaluated ({exc}); ignored")
+            self.w.add(UNREADABLE_INPUT, p, f"{who}: texture {p.type} {p.name} could not be evaluated ({exc}); ignored")
             return None
         if c is None:
-            self.w.add(f"{who}: texture {p.type} {p.name} is not rendered in the environment")
+            self.w.add(UNSUPPORTED_PLUGIN, p, f"{who}: texture {p.type} {p.name} is not rendered in the environment")
             return None
         c = np.asarray(c, np.float64)[:3]
-        self.w.add(f"{who}: {p.type} {p.name} rendered as its constant colour {tuple(round(float(x), 3) for x in c)}")
+        self.w.add(APPROXIMATED, p, f"{who}: {p.type} {p.name} rendered as its constant colour "
+                   f"{tuple(round(float(x), 3) for x in c)}")
         return Environment(color=c, name=f"{p.type} {p.name}") if c.max() > 0 else None
 
 
@@ -405,13 +416,16 @@ def _frame_rows(up: np.ndarray) -> np.ndarray:
     return np.stack([x, np.cross(z, x), z])
 
 
-def _const_color(v: Any, fallback: tuple[float, float, float], who: str, w: Warnings) -> np.ndarray:
+def _const_color(view: PluginView, name: str, fallback: tuple[float, float, float], w: Warnings) -> np.ndarray:
+    """A TexBitmap's colour multiplier or offset as a constant (an environment image is not textured)."""
+    v = view.value(name)
     if isinstance(v, (Color, AColor)):
         return np.asarray(v.array, np.float64)[:3]
     if isinstance(v, (int, float)) and not isinstance(v, bool):
         return np.full(3, float(v))
     if v is not None:
-        w.add(f"{who} is a texture; using {fallback}")
+        p = view.plugin
+        w.add(BAD_VALUE, p, f"TexBitmap {p.name}: {name} is a texture; using {fallback}", name)
     return np.asarray(fallback, np.float64)
 
 
@@ -430,10 +444,11 @@ def settings_environment(scene: Scene, w: Warnings, base_dir: str = ".") -> Envi
     if not envs:
         return EnvironmentSettings()
     p = envs[0]
+    v = w.view(p)
     res = EnvResolver(scene, w, base_dir)
     out: dict[str, Environment | None] = {}
     for slot in ("bg", "gi", "reflect", "refract"):
-        if not int(number(p, f"use_{slot}", w, 1)):
+        if not v.flag(f"use_{slot}", 1):
             out[slot] = None
             continue
         who = f"SettingsEnvironment {p.name}: {slot}"
@@ -441,22 +456,25 @@ def settings_environment(scene: Scene, w: Warnings, base_dir: str = ".") -> Envi
             # not written at all: the hosts' "override off" (reflections see the background)
             out[slot] = out["bg"]
             if out["bg"] is not None:
-                w.add(f"SettingsEnvironment{' ' + p.name if p.name else ''}: {slot} slot not set; {slot}ion rays see the "
-                      "background (as V-Ray's hosts do when the override is off: an assumption)")
+                w.add(APPROXIMATED, p, f"SettingsEnvironment{' ' + p.name if p.name else ''}: {slot} slot not set; "
+                      f"{slot}ion rays see the background (as V-Ray's hosts do when the override is off: an "
+                      "assumption)")
             continue
-        tex = value(p, f"{slot}_tex") if f"{slot}_tex" in p else None
+        tex = v.value(f"{slot}_tex") if f"{slot}_tex" in p else None
         if isinstance(tex, (PluginRef, OutputRef)):
-            env = res.resolve(tex, who)
-            mult = number(p, f"{slot}_tex_mult", w, 1.0)
+            env = res.resolve(tex, who, p)
+            mult = v.number(f"{slot}_tex_mult", 1.0)
             out[slot] = env.scaled(np.full(3, mult)) if env is not None and mult != 1.0 else env
         else:   # a constant in the texture slot wins when it is not black, else the colour
-            env = res.resolve(tex, who) if tex is not None else None
-            out[slot] = env if env is not None else res.resolve(value(p, f"{slot}_color"), who)
-    gll = value(p, "global_light_level")
+            env = res.resolve(tex, who, p) if tex is not None else None
+            out[slot] = env if env is not None else res.resolve(v.value(f"{slot}_color"), who, p)
+    gll = v.value("global_light_level")
     if isinstance(gll, (Color, AColor)) and not np.allclose(np.asarray(gll.array)[:3], 1.0):
-        w.add(f"SettingsEnvironment {p.name}: global_light_level is ignored")
-    if "environment_volume" in p and value(p, "environment_volume"):
-        w.add(f"SettingsEnvironment {p.name}: environment_volume is not rendered")
+        w.add(UNSUPPORTED_PARAMETER, p, f"SettingsEnvironment {p.name}: global_light_level is ignored",
+              "global_light_level")
+    if "environment_volume" in p and v.value("environment_volume"):
+        w.add(UNSUPPORTED_PARAMETER, p, f"SettingsEnvironment {p.name}: environment_volume is not rendered",
+              "environment_volume")
     return EnvironmentSettings(**out)
 
 
@@ -473,46 +491,46 @@ def attach_environments(scene: Scene, lights: list[Any], es: EnvironmentSettings
     from .emitters import LightDesc
     res = EnvResolver(scene, w, base_dir)
     domes = [L for L in lights if L.kind == "dome"]
+    settings = (scene.of_type("SettingsEnvironment") or [None])[0]
     for L in domes:
         p = scene.get(L.name)
         hemi = None if L.spherical else up
         env = None
-        if p is not None and int(number(p, "use_dome_tex", w, 0)) and "dome_tex" in p:
-            tex_res = max(int(number(p, "tex_resolution", w, 512)), 1)
-            env = res.resolve(value(p, "dome_tex"), f"LightDome {p.name}: dome_tex", max_table=tex_res)
+        v = w.view(p) if p is not None else None
+        if v is not None and v.flag("use_dome_tex", 0) and "dome_tex" in p:
+            tex_res = max(v.integer("tex_resolution", 512), 1)
+            env = res.resolve(v.value("dome_tex"), f"LightDome {p.name}: dome_tex", p, max_table=tex_res)
             if env is None:
-                w.add(f"LightDome {p.name}: dome_tex could not be rendered; using color x intensity")
+                w.add(INCOMPLETE_SCENE, p, f"LightDome {p.name}: dome_tex could not be rendered; using color x "
+                      "intensity", "dome_tex")
             else:
-                env = env.scaled(np.full(3, number(p, "intensity", w, 1.0)), up=hemi,
+                env = env.scaled(np.full(3, v.number("intensity", 1.0)), up=hemi,
                                  name=f"LightDome {p.name}")
-                col = value(p, "color")
+                col = v.value("color")
                 if isinstance(col, (Color, AColor)) and not np.allclose(np.asarray(col.array)[:3], 1.0):
-                    w.add(f"LightDome {p.name}: color is not applied to dome_tex (only intensity scales it)")
-                rot = transform_rotation(p)
+                    w.add(UNSUPPORTED_PARAMETER, p, f"LightDome {p.name}: color is not applied to dome_tex (only "
+                          "intensity scales it)", "color")
+                rot = v.transform()[:3, :3]
+                rot = rot / np.maximum(np.linalg.norm(rot, axis=0, keepdims=True), 1e-300)
                 if not np.allclose(rot, np.eye(3), atol=1e-6):
-                    w.add(f"LightDome {p.name}: its transform does not rotate dome_tex (V-Ray orients "
-                          "environment maps through UVWGenEnvironment uvw_matrix)")
+                    w.add(UNSUPPORTED_PARAMETER, p, f"LightDome {p.name}: its transform does not rotate dome_tex "
+                          "(V-Ray orients environment maps through UVWGenEnvironment uvw_matrix)", "transform")
         L.env = env if env is not None else Environment(color=L.radiance, up=hemi, name=f"LightDome {L.name}")
     if domes and es.gi is not None:
-        w.add(f"SettingsEnvironment: the gi environment is replaced by {domes[0].kind} light "
+        w.add(APPROXIMATED, settings, f"SettingsEnvironment: the gi environment is replaced by {domes[0].kind} light "
               f"{domes[0].name} for lighting")
     if domes or not gi_on or es.gi is None:
         if not domes and es.gi is not None and not gi_on:
-            w.add("SettingsEnvironment: gi environment does not light the scene (SettingsGI is off)")
+            w.add(INCOMPLETE_SCENE, settings, "SettingsEnvironment: gi environment does not light the scene "
+                  "(SettingsGI is off)")
         return
     d = LightDesc("dome", "SettingsEnvironment gi", np.ones(3), spherical=True, invisible=True)
     d.env = es.gi
     d.env_spec = es.reflect if es.reflect is not None else Environment(color=np.zeros(3))
     if es.refract is not es.reflect:
-        w.add("SettingsEnvironment: refract slot differs from reflect; every mirror/refraction bounce "
-              "sees the reflect environment")
+        w.add(APPROXIMATED, settings, "SettingsEnvironment: refract slot differs from reflect; every "
+              "mirror/refraction bounce sees the reflect environment")
     if es.reflect is not es.gi:
-        w.add("SettingsEnvironment: reflect environment is seen by mirror bounces only; glossy "
-              "bounces see the gi environment")
+        w.add(APPROXIMATED, settings, "SettingsEnvironment: reflect environment is seen by mirror bounces only; "
+              "glossy bounces see the gi environment")
     lights.append(d)
-
-
-def transform_rotation(p: Any) -> np.ndarray:
-    from .params import transform
-    m = transform(p)[:3, :3]
-    return m / np.maximum(np.linalg.norm(m, axis=0, keepdims=True), 1e-300)

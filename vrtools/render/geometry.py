@@ -23,7 +23,9 @@ import numpy as np
 from ..parse import PluginRef, Scene, Transform
 from ..vray.mesh import MapChannel, mesh_sample
 from ..vray.vrmesh import read_vrmesh
-from .params import Warnings, number, referenced, transform, value
+from ..vray.params import referenced
+from .codes import (APPROXIMATED, INCOMPLETE_SCENE, UNREADABLE_INPUT, UNSUPPORTED_PARAMETER, UNSUPPORTED_PLUGIN,
+                    Warnings)
 
 
 class MeshArrays(tuple):
@@ -46,22 +48,25 @@ Entry = tuple[Any, MapChannel | None] | None
 channel decoded, or None when its items are not a number, a vector list and an int list)."""
 
 
-def _channel_table(entries: list[Entry], tris: int, who: str, w: Warnings) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+def _channel_table(entries: list[Entry], tris: int, geom: Any, w: Warnings) -> dict[int, tuple[np.ndarray, np.ndarray]]:
     """Map channel index -> (uvw (m, 3) float32, per-triangle corners (T, 3)) of the channels that fit
     the mesh (the first of a repeated index); each one that does not is warned about and ignored."""
     out: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    who = f"{geom.type} {geom.name}"
     for entry in entries:
         if entry is None:
-            w.add(f"{who}: a map channel is not List(index, uvw, faces); it is ignored")
+            w.add(UNREADABLE_INPUT, geom, f"{who}: a map channel is not List(index, uvw, faces); it is ignored",
+                  "map_channels")
             continue
         index, ch = entry
         if ch is None or ch.index is None or ch.corners.size % 3:
-            w.add(f"{who}: map channel {index} cannot be read; it is ignored")
+            w.add(UNREADABLE_INPUT, geom, f"{who}: map channel {index} cannot be read; it is ignored", "map_channels")
             continue
         uvw = np.asarray(ch.values, np.float32).reshape(-1, 3)
         fc = np.asarray(ch.corners, np.int64).reshape(-1, 3)
         if len(fc) != tris or (fc.size and (fc.min() < 0 or fc.max() >= len(uvw))):
-            w.add(f"{who}: map channel {index} faces do not match the mesh; it is ignored")
+            w.add(UNREADABLE_INPUT, geom, f"{who}: map channel {index} faces do not match the mesh; it is ignored",
+                  "map_channels")
             continue
         out.setdefault(ch.index, (uvw, fc))
     return out
@@ -73,7 +78,7 @@ def mesh_of(scene: Scene, geom: Any, w: Warnings, base_dir: str, depth: int = 0)
     if t == "GeomStaticMesh":
         m = mesh_sample(geom, params=_RENDERED)     # the first key of an animated mesh
         for name, kind in m.unreadable():
-            w.add(f"GeomStaticMesh {geom.name}: '{name}' is not {kind}; it is ignored")
+            w.add(UNREADABLE_INPUT, geom, f"GeomStaticMesh {geom.name}: '{name}' is not {kind}; it is ignored", name)
         v, f = m.vectors("vertices"), m.ints("faces")
         if v is None or f is None:
             return None
@@ -84,43 +89,46 @@ def mesh_of(scene: Scene, geom: Any, w: Warnings, base_dir: str, depth: int = 0)
             n = np.asarray(n, dtype=np.float64).reshape(-1, 3)
             nf = np.asarray(nf, dtype=np.int64).reshape(-1, 3)
             if nf.shape != f.shape or (nf.size and (nf.max() >= len(n) or nf.min() < 0)):
-                w.add(f"GeomStaticMesh {geom.name}: faceNormals do not match faces; using flat normals")
+                w.add(UNREADABLE_INPUT, geom, f"GeomStaticMesh {geom.name}: faceNormals do not match faces; using flat "
+                      "normals", "faceNormals")
                 n = nf = None
         else:
             n = nf = None
         ids = m.ints("face_mtlIDs")
         ids = None if ids is None else np.asarray(ids, dtype=np.int64).reshape(-1)
         if f.size and (f.max() >= len(v) or f.min() < 0):
-            w.add(f"GeomStaticMesh {geom.name}: face indices out of range; the mesh is skipped")
+            w.add(UNREADABLE_INPUT, geom, f"GeomStaticMesh {geom.name}: face indices out of range; the mesh is skipped",
+                  "faces")
             return None
         entries: list[Entry] = [None if item is None else (item[0], ch)
                                 for item, ch in zip(m.channel_items(), m.map_channels())]
-        return MeshArrays((v, f, n, nf, ids), _channel_table(entries, len(f), f"GeomStaticMesh {geom.name}", w))
+        return MeshArrays((v, f, n, nf, ids), _channel_table(entries, len(f), geom, w))
     if t == "GeomMeshFile":
-        path = str(value(geom, "file") or "")
+        path = str(w.view(geom).value("file") or "")
         full = path if os.path.isabs(path) else os.path.join(base_dir, path)
         if not path.lower().endswith(".vrmesh"):
-            w.add(f"GeomMeshFile {geom.name}: only .vrmesh files are read ({path!r} skipped)")
+            w.add(UNSUPPORTED_PARAMETER, geom, f"GeomMeshFile {geom.name}: only .vrmesh files are read ({path!r} "
+                  "skipped)", "file")
             return None
         try:
             tri = read_vrmesh(full).mesh()
         except Exception as exc:  # noqa: BLE001 - reported, the object is skipped
-            w.add(f"GeomMeshFile {geom.name}: cannot read {path!r} ({exc}); the object is skipped")
+            w.add(UNREADABLE_INPUT, geom, f"GeomMeshFile {geom.name}: cannot read {path!r} ({exc}); the object is "
+                  "skipped", "file")
             return None
         faces = np.asarray(tri.faces, np.int64).reshape(-1, 3)
         return MeshArrays((np.asarray(tri.positions, np.float64), faces,
                            None if tri.normals is None else np.asarray(tri.normals, np.float64),
                            None if tri.normal_faces is None else np.asarray(tri.normal_faces, np.int64).reshape(-1, 3),
                            None if tri.material_ids is None else np.asarray(tri.material_ids, np.int64)),
-                          _channel_table([(c.index, c) for c in tri.channels], len(faces),
-                                         f"GeomMeshFile {geom.name}", w))
+                          _channel_table([(c.index, c) for c in tri.channels], len(faces), geom, w))
     if t in ("GeomStaticSmoothedMesh", "GeomDisplacedMesh") and depth < 8:
-        base = value(geom, "mesh")
-        w.add(f"{t} {geom.name}: rendered as its base mesh (no subdivision/displacement)")
+        base = w.view(geom).value("mesh")
+        w.add(APPROXIMATED, geom, f"{t} {geom.name}: rendered as its base mesh (no subdivision/displacement)")
         if isinstance(base, PluginRef) and base.name in scene:
             return mesh_of(scene, scene[base.name], w, base_dir, depth + 1)
         return None
-    w.add(f"{t} {geom.name}: geometry type not supported; the object is skipped")
+    w.add(UNSUPPORTED_PLUGIN, geom, f"{t} {geom.name}: geometry type not supported; the object is skipped")
     return None
 
 
@@ -160,18 +168,21 @@ class Placement:
     material: Any
 
 
-def _row_values(row: list, use_time: bool, use_add: bool, use_vis: bool, w: Warnings, label: str
+def _row_values(row: list, use_time: bool, use_add: bool, use_vis: bool, w: Warnings, inst: Any
                 ) -> tuple[np.ndarray, list[Any], Any, Any, bool] | None:
     """(transform, node entries, material override, geometry override, visible) of one row."""
+    label = f"{inst.type} {inst.name}"
     if len(row) < 4 or not isinstance(row[1], Transform):
-        w.add(f"{label}: an instance row is not [id, transform, velocity, ..., node]; it is skipped")
+        w.add(UNREADABLE_INPUT, inst, f"{label}: an instance row is not [id, transform, velocity, ..., node]; it is "
+              "skipped", "instances")
         return None
     k = 3
     if use_time:
         if len(row) > k + 1 and isinstance(row[k], (int, float)) and isinstance(row[k + 1], (int, float)):
             k += 2
         else:
-            w.add(f"{label}: use_time_instancing is on but rows carry no instance time; read without it")
+            w.add(UNREADABLE_INPUT, inst, f"{label}: use_time_instancing is on but rows carry no instance time; read "
+                  "without it", "instances")
     mtl = geo = None
     visible = True
     if use_add and k < len(row) and isinstance(row[k], (int, float)):
@@ -186,7 +197,8 @@ def _row_values(row: list, use_time: bool, use_add: bool, use_vis: bool, w: Warn
             elif bit == 6:
                 geo = val
             elif bit == 2 and isinstance(val, (int, float)) and not val:
-                w.add(f"{label}: instances with primary visibility off are rendered visible")
+                w.add(UNSUPPORTED_PARAMETER, inst, f"{label}: instances with primary visibility off are rendered "
+                      "visible", "instances")
             k += 1
     if use_vis and k < len(row):
         visible = not (isinstance(row[k], (int, float)) and not row[k])
@@ -199,24 +211,27 @@ def expand_instancer(scene: Scene, inst: Any, owner: np.ndarray, w: Warnings, ou
     """Append the placements of an Instancer/Instancer2 plugin under the ``owner`` transform."""
     label = f"{inst.type} {inst.name}"
     if depth > MAX_INSTANCE_DEPTH:
-        w.add(f"{label}: instancers nested deeper than {MAX_INSTANCE_DEPTH}; the rest is skipped")
+        w.add(UNSUPPORTED_PARAMETER, inst, f"{label}: instancers nested deeper than {MAX_INSTANCE_DEPTH}; the rest is "
+              "skipped")
         return
-    if not int(number(inst, "visible", w, 1)):
+    v = w.view(inst)
+    if not v.flag("visible", 1):
         return
-    rows = value(inst, "instances")
+    rows = v.value("instances")
     if not isinstance(rows, list) or len(rows) < 2:
         return
     if isinstance(rows[0], list):
-        w.add(f"{label}: 'instances' does not start with a time; its first row is read as one")
+        w.add(UNREADABLE_INPUT, inst, f"{label}: 'instances' does not start with a time; its first row is read as one",
+              "instances")
     default_time = 1 if inst.type == "Instancer2" else 0
-    use_time = bool(int(number(inst, "use_time_instancing", w, default_time)))
-    use_add = bool(int(number(inst, "use_additional_params", w, 0)))
-    use_vis = bool(int(number(inst, "use_visibility", w, 0)))
-    override = value(inst, "instances_material_override")
+    use_time = v.flag("use_time_instancing", default_time)
+    use_add = v.flag("use_additional_params", 0)
+    use_vis = v.flag("use_visibility", 0)
+    override = v.value("instances_material_override")
     for row in rows[1:]:
         if not isinstance(row, list):
             continue
-        got = _row_values(row, use_time, use_add, use_vis, w, label)
+        got = _row_values(row, use_time, use_add, use_vis, w, inst)
         if got is None or not got[4]:
             continue
         tm, entries, mtl, geo, _ = got
@@ -225,7 +240,8 @@ def expand_instancer(scene: Scene, inst: Any, owner: np.ndarray, w: Warnings, ou
             if node is None:
                 break                      # V-Ray stops at the first empty reference
             if node.type != "Node":
-                w.add(f"{label}: instances {node.type} {node.name} directly (a Node is expected); skipped")
+                w.add(UNSUPPORTED_PLUGIN, inst, f"{label}: instances {node.type} {node.name} directly (a Node is "
+                      "expected); skipped", "instances")
                 continue
             place_node(scene, node, owner @ tm, w, out, depth + 1, geo_override=referenced(scene, geo),
                        mtl_override=mtl if mtl is not None else override)
@@ -234,18 +250,19 @@ def expand_instancer(scene: Scene, inst: Any, owner: np.ndarray, w: Warnings, ou
 def place_node(scene: Scene, node: Any, owner: np.ndarray, w: Warnings, out: list[Placement], depth: int = 0,
                geo_override: Any = None, mtl_override: Any = None) -> None:
     """Append the placements of one Node under ``owner`` (instancers in its geometry expand)."""
-    g = geo_override if geo_override is not None else referenced(scene, value(node, "geometry"))
+    v = w.view(node)
+    g = geo_override if geo_override is not None else v.follow("geometry")
     if g is None:
-        w.add(f"Node {node.name}: no geometry; skipped")
+        w.add(INCOMPLETE_SCENE, node, f"Node {node.name}: no geometry; skipped", "geometry")
         return
-    m = owner @ transform(node)
+    m = owner @ v.transform()
     if g.type in INSTANCERS:
         expand_instancer(scene, g, m, w, out, depth)
         return
     if g.type == "GeomParticleSystem":
-        w.add(f"GeomParticleSystem {g.name}: particles are not rendered")
+        w.add(UNSUPPORTED_PLUGIN, g, f"GeomParticleSystem {g.name}: particles are not rendered")
         return
-    mtl = mtl_override if mtl_override is not None else value(node, "material")
+    mtl = mtl_override if mtl_override is not None else v.value("material")
     out.append(Placement(node, g, m, mtl))
 
 
@@ -258,10 +275,11 @@ def scene_placements(scene: Scene, w: Warnings) -> list[Placement]:
     eye = np.eye(4)
     used: set[str] = set()
     for node in scene.of_type("Node"):
-        g = referenced(scene, value(node, "geometry"))
+        v = w.view(node)
+        g = v.follow("geometry")
         if g is not None:
             used.add(g.name)
-        if not int(number(node, "visible", w, 1)):
+        if not v.flag("visible", 1):
             continue
         place_node(scene, node, eye, w, out)
     for inst in scene.of_type("Instancer"):

@@ -32,7 +32,8 @@ from typing import Any
 import numpy as np
 
 from ..parse import OutputRef, PluginRef, Scene
-from .params import GREY, Warnings, color, number, referenced, value
+from ..vray.params import GREY, PluginView, referenced
+from .codes import APPROXIMATED, BAD_VALUE, UNSUPPORTED_PARAMETER, UNSUPPORTED_PLUGIN, Warnings
 from .textures import Const, Hits, Tex, func
 
 LOBES = {0: "Phong", 1: "Blinn", 2: "Ward", 4: "GGX"}
@@ -256,31 +257,31 @@ class MaterialCompiler:
     def __init__(self, scene: Scene, w: Warnings, base_dir: str = ".") -> None:
         from .textures import TextureEvaluator
         self.scene, self.w, self.m = scene, w, Materials()
-        self.tex = TextureEvaluator(scene, w.add, base_dir)
+        self.tex = TextureEvaluator(scene, w, base_dir)
         self.cache: dict[str, Any] = {}
         self.default_id: int | None = None
         self.in_layer = False   # compiling a BRDFLayered layer
 
-    def _color(self, p: Any, name: str, w: Warnings, fallback: Any = GREY) -> np.ndarray:
+    def _color(self, v: PluginView, name: str, fallback: Any = GREY) -> np.ndarray:
         """A colour parameter as a constant; a texture reference is evaluated to its mean."""
-        val = value(p, name)
-        if isinstance(val, (PluginRef, OutputRef)):
-            c = self.tex.color(val)
+        ref = v.texture(name)
+        if ref is not None:
+            c = self.tex.color(ref)
             if c is not None:
                 return c
-        return color(p, name, w, fallback)
+        return v.color(name, fallback)
 
-    def _slot(self, p: Any, name: str, fallback: Any, *, scalar: bool = False) -> Tex:
+    def _slot(self, v: PluginView, name: str, fallback: Any, *, scalar: bool = False) -> Tex:
         """A texturable parameter as a ``Tex`` (constant when it is a plain value; the fallback,
         with the parameter reader's warning, when it cannot be evaluated)."""
-        val = value(p, name)
-        if isinstance(val, (PluginRef, OutputRef)):
-            t = self.tex.node(val)
+        ref = v.texture(name)
+        if ref is not None:
+            t = self.tex.node(ref)
             if t is not None:
                 return t
         if scalar:
-            return Const(np.full(3, number(p, name, self.w, float(fallback))))
-        return Const(color(p, name, self.w, fallback))
+            return Const(np.full(3, v.number(name, float(fallback))))
+        return Const(v.color(name, fallback))
 
     def default(self) -> int:
         if self.default_id is None:
@@ -288,7 +289,7 @@ class MaterialCompiler:
         return self.default_id
 
     def grey(self, plugin: Any, why: str) -> int:
-        self.w.add(f"{plugin.type} {plugin.name}: {why}; rendered as grey diffuse (0.5)")
+        self.w.add(UNSUPPORTED_PLUGIN, plugin, f"{plugin.type} {plugin.name}: {why}; rendered as grey diffuse (0.5)")
         return self.m.add(plugin.name, diffuse=GREY)
 
     def resolve(self, ref: Any, depth: int = 0) -> Any:
@@ -309,31 +310,31 @@ class MaterialCompiler:
         return r if isinstance(r, int) else r[2][0]
 
     def _compile(self, p: Any, depth: int) -> Any:
-        t, w = p.type, self.w
+        t, w, v = p.type, self.w, self.w.view(p)
         if t == "MtlSingleBRDF":
-            return self.resolve(value(p, "brdf"), depth + 1)
+            return self.resolve(v.value("brdf"), depth + 1)
         if t == "Mtl2Sided":
-            front = self._single(value(p, "front"), depth)
-            back_ref = value(p, "back")
+            front = self._single(v.value("front"), depth)
+            back_ref = v.value("back")
             back = self._single(back_ref, depth) if back_ref is not None else front
-            tr = float(np.clip(self._color(p, "translucency_tex", w, (0, 0, 0)).mean()
-                               * number(p, "translucency_tex_mult", w, 1.0)
+            tr = float(np.clip(self._color(v, "translucency_tex", (0, 0, 0)).mean()
+                               * v.number("translucency_tex_mult", 1.0)
                                if "translucency_tex" in p
-                               else self._color(p, "translucency", w, (0, 0, 0)).mean(), 0.0, 1.0))
+                               else self._color(v, "translucency", (0, 0, 0)).mean(), 0.0, 1.0))
             if tr > 0:
-                w.add(f"Mtl2Sided {p.name}: translucency {tr:.3g} rendered as a stochastic swap of the front "
-                      "and back materials (no light transport through the surface)")
+                w.add(APPROXIMATED, p, f"Mtl2Sided {p.name}: translucency {tr:.3g} rendered as a stochastic swap of "
+                      "the front and back materials (no light transport through the surface)")
             if back == front and tr == 0:
                 return front
             if tr > 0:
                 return self.m.add_selector(p.name, 1, [front, back], [back, front], [1.0 - tr, 1.0])
             return self.m.add_selector(p.name, 1, [front], [back], [1.0])
         if t in ("MtlRenderStats", "MtlWrapper", "MtlRoundEdges", "BRDFBump", "MtlOverride"):
-            w.add(f"{t} {p.name}: its effect is ignored; rendering its base material")
-            return self.resolve(value(p, "base_mtl") or value(p, "base_brdf"), depth + 1)
+            w.add(APPROXIMATED, p, f"{t} {p.name}: its effect is ignored; rendering its base material")
+            return self.resolve(v.value("base_mtl") or v.value("base_brdf"), depth + 1)
         if t == "MtlMulti":
-            mtls = value(p, "mtls_list") or []
-            ids = value(p, "ids_list")
+            mtls = v.elements("mtls_list")
+            ids = v.value("ids_list")
             ids = list(range(len(mtls))) if ids is None else [int(i) for i in np.asarray(ids).reshape(-1)]
             sub = []
             for m in mtls:
@@ -343,50 +344,53 @@ class MaterialCompiler:
                 return self.grey(p, "empty mtls_list")
             return ("multi", ids, sub)
         if t == "BRDFLayered":
-            return self._layered(p, depth)
+            return self._layered(v, depth)
         if t == "BRDFDiffuse":
-            if p.get("color_tex", None) is not None:   # Maya exports put the colour here
-                k = number(p, "color_tex_mult", w, 1.0)
-                diffuse = func(lambda x: x * k, self._slot(p, "color_tex", GREY))
+            if p.get("color_tex") is not None:   # Maya exports put the colour here
+                k = v.number("color_tex_mult", 1.0)
+                diffuse = func(lambda x: x * k, self._slot(v, "color_tex", GREY))
             else:
-                diffuse = self._slot(p, "color", GREY)
-            tr = self._slot(p, "transparency", (0, 0, 0))
+                diffuse = self._slot(v, "color", GREY)
+            tr = self._slot(v, "transparency", (0, 0, 0))
             opacity = func(lambda x: 1.0 - x, tr)
             return self.m.add(p.name, diffuse=diffuse.mean[:3], opacity=float(opacity.mean[:3].mean()),
                               textures={"diffuse": diffuse, "opacity": opacity})
         if t in ("BRDFMirror", "BRDFGlass") and not self.in_layer and ("transparency_tex" in p or self._const_transparency(PluginRef(p.name)) > 0):
-            w.add(f"{t} {p.name}: transparency is rendered only as a BRDFLayered layer's transparency")
+            w.add(APPROXIMATED, p, f"{t} {p.name}: transparency is rendered only as a BRDFLayered layer's "
+                  "transparency")
         if t == "BRDFMirror":
-            refl = self._slot(p, "color", (1, 1, 1))
+            refl = self._slot(v, "color", (1, 1, 1))
             return self.m.add(p.name, reflect=refl.mean[:3], textures={"reflect": refl})
         if t == "BRDFGlass":
-            refr = self._slot(p, "color", (1, 1, 1))
+            refr = self._slot(v, "color", (1, 1, 1))
             return self.m.add(p.name, reflect=(1, 1, 1), fresnel=True, refract=refr.mean[:3],
-                              fresnel_ior=number(p, "ior", w, 1.55), refract_ior=number(p, "ior", w, 1.55),
+                              fresnel_ior=v.number("ior", 1.55), refract_ior=v.number("ior", 1.55),
                               textures={"refract": refr})
         if t == "BRDFGlassGlossy":    # glass with GGX reflection and refraction of roughness 1 - glossiness
-            refr = self._slot(p, "color", (1, 1, 1))
-            ior = number(p, "ior", w, 1.55)
-            rough = 1.0 - float(np.clip(number(p, "glossiness", w, 0.8), 0.0, 1.0))
+            refr = self._slot(v, "color", (1, 1, 1))
+            ior = v.number("ior", 1.55)
+            rough = 1.0 - float(np.clip(v.number("glossiness", 0.8), 0.0, 1.0))
             if "glossiness_tex" in p or "ior_tex" in p:
-                w.add(f"BRDFGlassGlossy {p.name}: glossiness_tex / ior_tex are not rendered; using the plain values")
+                w.add(UNSUPPORTED_PARAMETER, p, f"BRDFGlassGlossy {p.name}: glossiness_tex / ior_tex are not "
+                      "rendered; using the plain values")
             return self.m.add(p.name, reflect=(1, 1, 1), fresnel=True, refract=refr.mean[:3], fresnel_ior=ior,
                               refract_ior=ior, roughness=rough, refract_rough=rough, textures={"refract": refr})
         if t == "BRDFLight":
-            k = number(p, "colorMultiplier", w, 1.0)
-            emis = func(lambda x: x * k, self._slot(p, "color", (0, 0, 0)))
-            w.add(f"BRDFLight {p.name}: emission is found only by camera/BSDF rays (not light-sampled)")
+            k = v.number("colorMultiplier", 1.0)
+            emis = func(lambda x: x * k, self._slot(v, "color", (0, 0, 0)))
+            w.add(APPROXIMATED, p, f"BRDFLight {p.name}: emission is found only by camera/BSDF rays (not "
+                  "light-sampled)")
             return self.m.add(p.name, emission=emis.mean[:3], textures={"emission": emis})
         if t == "BRDFVRayMtl":
-            return self._vraymtl(p)
+            return self._vraymtl(v)
         return self.grey(p, f"material type {t} is not supported")
 
-    def _layered(self, p: Any, depth: int) -> int:
-        w = self.w
-        brdfs = value(p, "brdfs") or []
+    def _layered(self, v: PluginView, depth: int) -> int:
+        w, p = self.w, v.plugin
+        brdfs = v.elements("brdfs")
         if not brdfs:
             return self.default()
-        weights = value(p, "weights") or []
+        weights = v.elements("weights")
         ids, probs, left = [], [], 1.0
         fres: list[tuple[float, float, float, float]] = []
         for i, b in enumerate(brdfs[:MAX_LAYERS]):
@@ -394,10 +398,11 @@ class MaterialCompiler:
             if i < len(weights):
                 node = self.tex.node(weights[i])
                 if node is None:
-                    w.add(f"BRDFLayered {p.name}: weight {i} cannot be evaluated; using 1")
+                    w.add(BAD_VALUE, p, f"BRDFLayered {p.name}: weight {i} cannot be evaluated; using 1", "weights")
                 else:
                     if not node.const:
-                        w.add(f"BRDFLayered {p.name}: textured weight {i} rendered as its mean")
+                        w.add(APPROXIMATED, p, f"BRDFLayered {p.name}: textured weight {i} rendered as its mean",
+                              "weights")
                     wt = float(np.clip(node.mean[:3].mean(), 0.0, 1.0))
             self.in_layer = True          # its transparency is the layer's (no standalone warning)
             try:
@@ -413,12 +418,14 @@ class MaterialCompiler:
             probs.append(wt * left)
             left *= 1.0 - wt
         if len(brdfs) > MAX_LAYERS:
-            w.add(f"BRDFLayered {p.name}: only the first {MAX_LAYERS} layers are rendered")
-        w.add(f"BRDFLayered {p.name}: layers chosen stochastically per hit with probability "
+            w.add(UNSUPPORTED_PARAMETER, p, f"BRDFLayered {p.name}: only the first {MAX_LAYERS} layers are rendered",
+                  "brdfs")
+        w.add(APPROXIMATED, p, f"BRDFLayered {p.name}: layers chosen stochastically per hit with probability "
               "w_i * (1 - transparency_i) * prod_{j<i}(1 - ...) (first listed on top, missing weights 1; "
               "a TexFresnel transparency evaluated per hit)")
-        if int(number(p, "additive_mode", w, 0)):
-            w.add(f"BRDFLayered {p.name}: additive_mode rendered as energy conserving")
+        if v.flag("additive_mode", 0):
+            w.add(APPROXIMATED, p, f"BRDFLayered {p.name}: additive_mode rendered as energy conserving",
+                  "additive_mode")
         if probs[0] >= 1.0 and fres[0][1] == 0:
             return ids[0]
         if any(f[1] > 0 for f in fres):
@@ -431,7 +438,7 @@ class MaterialCompiler:
         p = referenced(self.scene, ref)
         if p is None or p.type == "BRDFVRayMtl" or "transparency" not in p or "transparency_tex" in p:
             return 0.0
-        t = self.tex.color(value(p, "transparency"))
+        t = self.tex.color(self.w.view(p).value("transparency"))
         return float(np.clip(t.mean(), 0.0, 1.0)) if t is not None else 0.0
 
     def _layer_transparency(self, ref: Any) -> tuple[float, float, float] | None:
@@ -441,79 +448,86 @@ class MaterialCompiler:
         p = referenced(self.scene, ref)
         if p is None or "transparency_tex" not in p:
             return None
-        tref = value(p, "transparency_tex")
-        tp = referenced(self.scene, tref) if isinstance(tref, (PluginRef, OutputRef)) else None
+        v = self.w.view(p)
+        tp = v.follow("transparency_tex") if v.texture("transparency_tex") is not None else None
         if tp is None or tp.type != "TexFresnel":
             return None
-        k = number(p, "transparency_tex_mult", self.w, 1.0)
-        white = self.tex.color(value(tp, "white_color"))
-        black = self.tex.color(value(tp, "black_color"))
+        k = v.number("transparency_tex_mult", 1.0)
+        tv = self.w.view(tp)
+        white = self.tex.color(tv.value("white_color"))
+        black = self.tex.color(tv.value("black_color"))
         white = 1.0 if white is None else float(white.mean())
         black = 0.0 if black is None else float(black.mean())
-        return (max(number(tp, "fresnel_ior", self.w, 1.55), 1e-3), float(np.clip(white * k, 0, 1)),
+        return (max(tv.number("fresnel_ior", 1.55), 1e-3), float(np.clip(white * k, 0, 1)),
                 float(np.clip(black * k, 0, 1)))
 
-    def _vraymtl(self, p: Any) -> int:
-        w = self.w
-        diffuse = self._slot(p, "diffuse", GREY)
-        reflect = self._slot(p, "reflect", (0, 0, 0))
-        refract = self._slot(p, "refract", (0, 0, 0))
-        use_rough = bool(int(number(p, "option_use_roughness", w, 0)))
-        gloss = self._slot(p, "reflect_glossiness", 1.0, scalar=True)
-        rgloss = self._slot(p, "refract_glossiness", 1.0, scalar=True)
+    def _vraymtl(self, v: PluginView) -> int:
+        w, p = self.w, v.plugin
+        diffuse = self._slot(v, "diffuse", GREY)
+        reflect = self._slot(v, "reflect", (0, 0, 0))
+        refract = self._slot(v, "refract", (0, 0, 0))
+        use_rough = v.flag("option_use_roughness", 0)
+        gloss = self._slot(v, "reflect_glossiness", 1.0, scalar=True)
+        rgloss = self._slot(v, "refract_glossiness", 1.0, scalar=True)
         rough = gloss if use_rough else func(lambda x: 1.0 - x, gloss)
         rrough = rgloss if use_rough else func(lambda x: 1.0 - x, rgloss)
-        opacity = self._slot(p, "opacity", 1.0, scalar=True)
-        metal = self._slot(p, "metalness", 0.0, scalar=True)
-        ior = number(p, "refract_ior", w, 1.6)
-        f_ior = ior if int(number(p, "fresnel_ior_lock", w, 1)) else number(p, "fresnel_ior", w, 1.6)
-        fresnel = bool(int(number(p, "fresnel", w, 0)))
+        opacity = self._slot(v, "opacity", 1.0, scalar=True)
+        metal = self._slot(v, "metalness", 0.0, scalar=True)
+        ior = v.number("refract_ior", 1.6)
+        f_ior = ior if v.flag("fresnel_ior_lock", 1) else v.number("fresnel_ior", 1.6)
+        fresnel = v.flag("fresnel", 0)
         has_refl = reflect.mean[:3].max() > 0 or not reflect.const
         has_refr = refract.mean[:3].max() > 0 or not refract.const
-        bt = int(number(p, "brdf_type", w, 4))
+        bt = v.integer("brdf_type", 4)
         if bt not in LOBES:
             if has_refl:
-                w.add(f"BRDFVRayMtl {p.name}: brdf_type {bt} rendered as GGX (type 4)")
+                w.add(APPROXIMATED, p, f"BRDFVRayMtl {p.name}: brdf_type {bt} rendered as GGX (type 4)", "brdf_type")
             bt = 4
         if has_refl and bt == 2:
-            w.add(f"BRDFVRayMtl {p.name}: Ward (brdf_type 2) uses V-Ray's distribution and glossiness mapping "
-                  "with vrtools' energy-bounded normalisation (V-Ray's exact normalisation differs)")
-        if has_refl and bt == 4 and abs(number(p, "gtr_gamma", w, 2.0) - 2.0) > 1e-3:
-            w.add(f"BRDFVRayMtl {p.name}: gtr_gamma {number(p, 'gtr_gamma', w, 2.0):g} rendered as 2 (GGX)")
+            w.add(APPROXIMATED, p, f"BRDFVRayMtl {p.name}: Ward (brdf_type 2) uses V-Ray's distribution and glossiness "
+                  "mapping with vrtools' energy-bounded normalisation (V-Ray's exact normalisation differs)",
+                  "brdf_type")
+        if has_refl and bt == 4 and abs(v.number("gtr_gamma", 2.0) - 2.0) > 1e-3:
+            w.add(APPROXIMATED, p, f"BRDFVRayMtl {p.name}: gtr_gamma {v.number('gtr_gamma', 2.0):g} rendered as 2 "
+                  "(GGX)", "gtr_gamma")
         if has_refr and rrough.mean[0] > 1e-3 and bt != 4:
-            w.add(f"BRDFVRayMtl {p.name}: glossy refraction uses GGX whatever brdf_type")
+            w.add(APPROXIMATED, p, f"BRDFVRayMtl {p.name}: glossy refraction uses GGX whatever brdf_type", "brdf_type")
         fog = np.zeros(3)
         if has_refr:
-            fc = self._color(p, "fog_color", w, (1, 1, 1))
+            fc = self._color(v, "fog_color", (1, 1, 1))
             if "fog_color_tex" in p:
-                w.add(f"BRDFVRayMtl {p.name}: fog_color_tex is not rendered; using fog_color")
+                w.add(UNSUPPORTED_PARAMETER, p, f"BRDFVRayMtl {p.name}: fog_color_tex is not rendered; using "
+                      "fog_color", "fog_color_tex")
             if not np.allclose(fc, 1.0):
-                depth = max(number(p, "fog_depth", w, 1.0), 1e-12)
-                fog = -np.log(np.clip(fc, 1e-6, 1.0)) * max(number(p, "fog_mult", w, 1.0), 0.0) / depth
-                if number(p, "fog_bias", w, 0.0) != 0.0:
-                    w.add(f"BRDFVRayMtl {p.name}: fog_bias is not rendered")
-                if int(number(p, "fog_unit_scale_on", w, 1)):
-                    w.add(f"BRDFVRayMtl {p.name}: fog distances are in scene units (fog_unit_scale_on not applied)")
-        aniso = self._slot(p, "anisotropy", 0.0, scalar=True)
-        aniso_rot = self._slot(p, "anisotropy_rotation", 0.0, scalar=True)
+                depth = max(v.number("fog_depth", 1.0), 1e-12)
+                fog = -np.log(np.clip(fc, 1e-6, 1.0)) * max(v.number("fog_mult", 1.0), 0.0) / depth
+                if v.number("fog_bias", 0.0) != 0.0:
+                    w.add(UNSUPPORTED_PARAMETER, p, f"BRDFVRayMtl {p.name}: fog_bias is not rendered", "fog_bias")
+                if v.flag("fog_unit_scale_on", 1):
+                    w.add(UNSUPPORTED_PARAMETER, p, f"BRDFVRayMtl {p.name}: fog distances are in scene units "
+                          "(fog_unit_scale_on not applied)", "fog_unit_scale_on")
+        aniso = self._slot(v, "anisotropy", 0.0, scalar=True)
+        aniso_rot = self._slot(v, "anisotropy_rotation", 0.0, scalar=True)
         if has_refl and (aniso.mean[0] != 0.0 or not aniso.const):
             if bt != 4:
-                w.add(f"BRDFVRayMtl {p.name}: anisotropy is rendered for GGX only (brdf_type {bt} is isotropic)")
-            if int(number(p, "anisotropy_derivation", w, 0)) != 0:
-                w.add(f"BRDFVRayMtl {p.name}: anisotropy_derivation 1 (uvw generator) rendered with the "
-                      "local object axis")
-        if int(number(p, "opacity_mode", w, 0)) == 1:
-            w.add(f"BRDFVRayMtl {p.name}: opacity_mode clip rendered as stochastic")
-        if int(number(p, "opacity_source", w, 0)) == 1:
-            w.add(f"BRDFVRayMtl {p.name}: coloured opacity (opacity_source 1) rendered with the grey 'opacity'")
-        if int(number(p, "translucency", w, 0)):
-            w.add(f"BRDFVRayMtl {p.name}: translucency is not rendered")
+                w.add(APPROXIMATED, p, f"BRDFVRayMtl {p.name}: anisotropy is rendered for GGX only (brdf_type {bt} is "
+                      "isotropic)", "anisotropy")
+            if v.integer("anisotropy_derivation", 0) != 0:
+                w.add(APPROXIMATED, p, f"BRDFVRayMtl {p.name}: anisotropy_derivation 1 (uvw generator) rendered with "
+                      "the local object axis", "anisotropy_derivation")
+        if v.integer("opacity_mode", 0) == 1:
+            w.add(APPROXIMATED, p, f"BRDFVRayMtl {p.name}: opacity_mode clip rendered as stochastic", "opacity_mode")
+        if v.integer("opacity_source", 0) == 1:
+            w.add(APPROXIMATED, p, f"BRDFVRayMtl {p.name}: coloured opacity (opacity_source 1) rendered with the grey "
+                  "'opacity'", "opacity_source")
+        if v.flag("translucency", 0):
+            w.add(UNSUPPORTED_PARAMETER, p, f"BRDFVRayMtl {p.name}: translucency is not rendered", "translucency")
         return self.m.add(p.name, diffuse=diffuse.mean[:3], reflect=reflect.mean[:3], refract=refract.mean[:3],
                           roughness=float(rough.mean[:3].mean()), fresnel=fresnel, fresnel_ior=f_ior,
                           refract_ior=ior, opacity=float(opacity.mean[:3].mean()),
                           metalness=float(metal.mean[:3].mean()), refract_rough=float(rrough.mean[:3].mean()),
                           fog=fog, lobe=bt, aniso=float(aniso.mean[0]) if bt == 4 else 0.0,
-                          aniso_rot=float(aniso_rot.mean[0]), aniso_axis=int(number(p, "anisotropy_axis", w, 2)),
+                          aniso_rot=float(aniso_rot.mean[0]), aniso_axis=v.integer("anisotropy_axis", 2),
                           textures={"diffuse": diffuse, "reflect": reflect, "refract": refract, "roughness": rough,
                                     "refract_rough": rrough, "opacity": opacity, "metalness": metal,
                                     "aniso": aniso if bt == 4 else None, "aniso_rot": aniso_rot})

@@ -9,8 +9,12 @@ Gamma: with adaptation_only 0 and gamma != 1 the mapped value is raised to 1/gam
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from . import RenderResult
 
 
 def color_map(img: np.ndarray, cm: dict[str, float]) -> np.ndarray:
@@ -68,3 +72,15 @@ def write_image(path: str, img: np.ndarray, cm: dict[str, float], *, half: bool 
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def write_outputs(result: "RenderResult", paths: list[str], *, half: bool = False) -> list[str]:
+    """Write one render to every path: .exr as linear float (16-bit half with ``half``) with albedo,
+    N, Z and variance layers; .hdr/.tif linear RGB; .png/.jpg/... colour-mapped by the scene's
+    SettingsColorMapping. Returns the paths, also kept in ``result.summary.outputs`` (its line names them)."""
+    for out in paths:
+        aovs = {"albedo": result.aovs["albedo"], "N": result.aovs["normal"], "Z": result.aovs["depth"],
+                "variance": result.variance} if out.lower().endswith(".exr") else None
+        write_image(out, result.image, result.compiled.color_mapping, aovs=aovs, half=half)
+        result.summary.outputs.append(out)
+    return list(paths)

@@ -28,9 +28,10 @@ from typing import Any
 
 import numpy as np
 
-from ..parse import Scene, Vector
+from ..parse import Scene
+from ..vray.params import PluginView
 from .bsdf import norm3
-from .params import Warnings, color, number, referenced, transform, value
+from .codes import APPROXIMATED, UNSUPPORTED_PARAMETER, Warnings
 
 LUMENS_PER_UNIT = 683.0                      # V-Ray's photometric unit: 1 unit = 683 lm
 SUN_E0_LX = 128_000.0                        # extraterrestrial solar normal illuminance (lx)
@@ -239,71 +240,68 @@ def _frame(up: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 # -- plugins -----------------------------------------------------------------------------------
 
-def _vec(p: Any, name: str, fallback: tuple[float, float, float]) -> np.ndarray:
-    v = value(p, name)
-    if isinstance(v, Vector):
-        return np.asarray(v.array, np.float64)
-    return np.asarray(fallback, np.float64)
-
-
-def sun_params(p: Any, w: Warnings, source: Any = None) -> SunParams:
+def sun_params(v: PluginView, w: Warnings, source: PluginView | None = None) -> SunParams:
     """Parameters of a SunLight (or a TexSky without a sun); ``source`` supplies the non-direction
     parameters when given (a TexSky with ``sun_dir_only``)."""
-    up = _unit(_vec(p, "up_vector", (0, 0, 1)), np.array([0.0, 0.0, 1.0]))
-    z = transform(p)[:3, 2]
+    up = _unit(v.vector("up_vector", (0, 0, 1)), np.array([0.0, 0.0, 1.0]))
+    z = v.transform()[:3, 2]
     to_sun = _unit(z, up)
-    q = source if source is not None else p
+    q = source if source is not None else v
     sp = SunParams(to_sun=to_sun, up=up,
-                   turbidity=float(np.clip(number(q, "turbidity", w, 3.0), 1.8, 20.0)),
-                   ozone=number(q, "ozone", w, 0.35),
-                   intensity_multiplier=number(p, "intensity_multiplier", w, 1.0),
-                   size_multiplier=number(q, "size_multiplier", w, 1.0),
-                   filter_color=color(q, "filter_color", w, (1, 1, 1)),
-                   color_mode=int(number(q, "color_mode", w, 0)),
-                   invisible=bool(int(number(p, "invisible", w, 0))),
-                   sky_model=int(number(q, "sky_model", w, 0)),
-                   horiz_illum=number(q, "horiz_illum", w, 25000.0),
-                   ground_albedo=color(q, "ground_albedo", w, (0.2, 0.2, 0.2)),
-                   blend_angle=number(q, "blend_angle", w, 5.7391706),
-                   horizon_offset=number(q, "horizon_offset", w, 0.0))
+                   turbidity=float(np.clip(q.number("turbidity", 3.0), 1.8, 20.0)),
+                   ozone=q.number("ozone", 0.35),
+                   intensity_multiplier=v.number("intensity_multiplier", 1.0),
+                   size_multiplier=q.number("size_multiplier", 1.0),
+                   filter_color=q.color("filter_color", (1, 1, 1)),
+                   color_mode=q.integer("color_mode", 0),
+                   invisible=v.flag("invisible", 0),
+                   sky_model=q.integer("sky_model", 0),
+                   horiz_illum=q.number("horiz_illum", 25000.0),
+                   ground_albedo=q.color("ground_albedo", (0.2, 0.2, 0.2)),
+                   blend_angle=q.number("blend_angle", 5.7391706),
+                   horizon_offset=q.number("horizon_offset", 0.0))
     return sp
 
 
-def warn_sun(p: Any, sp: SunParams, w: Warnings) -> None:
-    w.add(f"{p.type} {p.name}: colours approximated in RGB (Preetham transmittances at 650/550/450 nm; "
-          "water vapour ignored)")
-    if number(p, "altitude", w, 0.0) != 0.0 or number(p, "night_blueness", w, 0.0) != 0.0:
-        w.add(f"{p.type} {p.name}: altitude and night_blueness are ignored")
-    if int(number(p, "clouds_on", w, 0)) if p.get("clouds_on", None) is not None else 0:
-        w.add(f"{p.type} {p.name}: clouds are not rendered")
+def warn_sun(v: PluginView, sp: SunParams, w: Warnings) -> None:
+    p = v.plugin
+    w.add(APPROXIMATED, p, f"{p.type} {p.name}: colours approximated in RGB (Preetham transmittances at 650/550/450 "
+          "nm; water vapour ignored)")
+    if v.number("altitude", 0.0) != 0.0 or v.number("night_blueness", 0.0) != 0.0:
+        w.add(UNSUPPORTED_PARAMETER, p, f"{p.type} {p.name}: altitude and night_blueness are ignored")
+    if v.flag("clouds_on", 0) if p.get("clouds_on") is not None else 0:
+        w.add(UNSUPPORTED_PARAMETER, p, f"{p.type} {p.name}: clouds are not rendered", "clouds_on")
 
 
 def sky_from_plugin(scene: Scene, p: Any, w: Warnings) -> Sky:
     """A TexSky plugin as a :class:`Sky` (sun parameters from its ``sun`` unless ``sun_dir_only``)."""
-    sun = referenced(scene, value(p, "sun"))
-    dir_only = bool(int(number(p, "sun_dir_only", w, 0)))
+    v = w.view(p)
+    sun = v.follow("sun")
+    dir_only = v.flag("sun_dir_only", 0)
     if sun is not None:
-        sp = sun_params(sun, w, source=p if dir_only else None)
+        sp = sun_params(w.view(sun), w, source=v if dir_only else None)
     else:
-        sp = sun_params(p, w)
+        sp = sun_params(v, w)
     if sp.sky_model == 3:
-        w.add(f"TexSky {p.name}: sky_model 3 rendered as Preetham")
+        w.add(APPROXIMATED, p, f"TexSky {p.name}: sky_model 3 rendered as Preetham", "sky_model")
     elif sp.sky_model in (4, 5):
-        w.add(f"TexSky {p.name}: sky_model {sp.sky_model} (PRG) rendered as Preetham")
+        w.add(APPROXIMATED, p, f"TexSky {p.name}: sky_model {sp.sky_model} (PRG) rendered as Preetham", "sky_model")
     elif sp.sky_model in (1, 2):
-        w.add(f"TexSky {p.name}: CIE sky (sky_model {sp.sky_model}) is luminance-only; rendered white")
+        w.add(APPROXIMATED, p, f"TexSky {p.name}: CIE sky (sky_model {sp.sky_model}) is luminance-only; rendered "
+              "white", "sky_model")
     if sp.sky_model in (0, 3, 4, 5):
-        w.add(f"TexSky {p.name}: colours approximated in RGB (Preetham xyY -> linear sRGB)")
+        w.add(APPROXIMATED, p, f"TexSky {p.name}: colours approximated in RGB (Preetham xyY -> linear sRGB)")
     if sp.filter_color is not None and not np.allclose(sp.filter_color, 1.0):
-        w.add(f"TexSky {p.name}: filter_color tints the sun only, not the sky")
+        w.add(APPROXIMATED, p, f"TexSky {p.name}: filter_color tints the sun only, not the sky", "filter_color")
     if sp.horizon_offset != 0.0:
-        w.add(f"TexSky {p.name}: horizon_offset is ignored")
-    mult = number(p, "intensity_multiplier", w, 1.0)
+        w.add(UNSUPPORTED_PARAMETER, p, f"TexSky {p.name}: horizon_offset is ignored", "horizon_offset")
+    mult = v.number("intensity_multiplier", 1.0)
     if sun is not None and not dir_only:
         # the guide: "All sky parameters are taken from the Sun plugin, unless sun_dir_only is set"
         if "intensity_multiplier" in p and mult != sp.intensity_multiplier:
-            w.add(f"TexSky {p.name}: intensity_multiplier {mult:g} is not used: with 'sun' set (sun_dir_only "
-                  f"off) the sky takes its parameters from SunLight {sun.name} ({sp.intensity_multiplier:g})")
+            w.add(UNSUPPORTED_PARAMETER, p, f"TexSky {p.name}: intensity_multiplier {mult:g} is not used: with 'sun' "
+                  f"set (sun_dir_only off) the sky takes its parameters from SunLight {sun.name} "
+                  f"({sp.intensity_multiplier:g})", "intensity_multiplier")
         mult = sp.intensity_multiplier
     return Sky(sp, mult)
 

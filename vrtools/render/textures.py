@@ -32,22 +32,22 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..parse import AColor, Color, OutputRef, PluginRef, Scene, Transform
+from ..parse import AColor, Color, OutputRef, PluginRef, Scene
 from ..vray.bitmap import transfer
-from .params import value as param_value
+from ..vray.params import PluginView
+from .codes import (APPROXIMATED, INCOMPLETE_SCENE, UNREADABLE_INPUT, UNSUPPORTED_PARAMETER, UNSUPPORTED_PLUGIN,
+                    Warnings)
 
 _MODES = {0: "result_a", 1: "result_b", 2: "product", 3: "sum", 4: "difference", 5: "power", 6: "division",
           7: "minimum", 8: "maximum", 9: "absolute_difference", 22: "average"}
 FIRST_CHANNEL = -1   # "the first channel the mesh has" (UVWGenChannel uvw_channel=-1, or no uvwgen at all)
 
 
-def _num(plugin: Any, name: str, default: float) -> float:
-    """A number parameter (first key), ``default`` for a texture or what is not a number (no warning)."""
-    v = param_value(plugin, name)
-    try:
-        return default if v is None or isinstance(v, (PluginRef, OutputRef)) else float(v)
-    except (TypeError, ValueError):
-        return default
+def _view(plugin: Any) -> PluginView:
+    """A view of a texture-network plugin that does not report: a texture parameter the evaluator
+    cannot use falls back to its default silently (the texture's mean or a warning about the
+    texture as a whole says what is rendered)."""
+    return PluginView(plugin)
 
 
 # ------------------------------------------------------------------------------------------ hits
@@ -336,12 +336,12 @@ def sample_image(img: np.ndarray | Image, u: np.ndarray, v: np.ndarray, *, neare
 class TextureEvaluator:
     """Texture references to evaluable ``Tex`` trees (cached per (plugin, output)) and constants."""
 
-    def __init__(self, scene: Scene, warn: Any, base_dir: str = ".") -> None:
-        self.scene, self.warn, self.base_dir = scene, warn, base_dir
+    def __init__(self, scene: Scene, w: Warnings, base_dir: str = ".") -> None:
+        self.scene, self.w, self.base_dir = scene, w, base_dir
         self.nodes: dict[tuple[str, str | None], Tex | None] = {}
         self.images: dict[str, Image | None] = {}
         self.uvgens: dict[str, UVGen | None] = {}
-        self.mean_notes: dict[int, str] = {}    # id(Tex) -> warning when only its mean is used
+        self.mean_notes: dict[int, tuple[Any, str]] = {}   # id(Tex) -> (plugin, warning) when only its mean is used
 
     # the constant path ------------------------------------------------------------------------
     def color(self, value: Any, depth: int = 0) -> np.ndarray | None:
@@ -357,7 +357,7 @@ class TextureEvaluator:
     def _warn_mean(self, t: Tex) -> None:
         note = self.mean_notes.get(id(t))
         if note:
-            self.warn(note)
+            self.w.add(APPROXIMATED, *note)
         for k in getattr(t, "kids", ()):
             if not k.const:
                 self._warn_mean(k)
@@ -388,19 +388,20 @@ class TextureEvaluator:
         if t == "TexAColorOp":
             return self._acolorop(p, output, depth)
         if t in ("TexAColor", "TexFloat", "TexInt"):
-            return self.node(param_value(p, "texture"), depth)
+            return self.node(_view(p).value("texture"), depth)
         if t in ("TexBitmap", "TexChecker"):
             base = self._bitmap(p, depth) if t == "TexBitmap" else self._checker(p, depth)
-            return None if base is None else _select(base, output, p, self.warn)
-        self.warn(f"{t} {p.name}: this texture is not evaluated")
+            return None if base is None else _select(base, output, p, self.w)
+        self.w.add(UNSUPPORTED_PLUGIN, p, f"{t} {p.name}: this texture is not evaluated")
         return None
 
     def _acolorop(self, p: Any, output: str | None, depth: int) -> Tex:
-        a = func(lambda x, m: x * m, self._or(param_value(p, "color_a"), depth, (0, 0, 0, 1)),
-                 self._or(param_value(p, "mult_a"), depth, (1, 1, 1, 1)))
-        b = func(lambda x, m: x * m, self._or(param_value(p, "color_b"), depth, (0, 0, 0, 1)),
-                 self._or(param_value(p, "mult_b"), depth, (1, 1, 1, 1)))
-        out = output or _MODES.get(int(_num(p, "mode", 0)), "result_a")
+        v = _view(p)
+        a = func(lambda x, m: x * m, self._or(v.value("color_a"), depth, (0, 0, 0, 1)),
+                 self._or(v.value("mult_a"), depth, (1, 1, 1, 1)))
+        b = func(lambda x, m: x * m, self._or(v.value("color_b"), depth, (0, 0, 0, 1)),
+                 self._or(v.value("mult_b"), depth, (1, 1, 1, 1)))
+        out = output or _MODES.get(v.integer("mode", 0), "result_a")
 
         def one(fn: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
             def g(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -418,76 +419,83 @@ class TextureEvaluator:
             "red": lambda x, y: np.repeat(x[:, :1], 3, axis=1), "green": lambda x, y: np.repeat(x[:, 1:2], 3, axis=1),
             "blue": lambda x, y: np.repeat(x[:, 2:3], 3, axis=1)}
         if out not in ops:
-            self.warn(f"TexAColorOp {p.name}: output '{out}' is not evaluated; using result_a")
+            self.w.add(UNSUPPORTED_PARAMETER, p, f"TexAColorOp {p.name}: output '{out}' is not evaluated; using "
+                       "result_a")
             out = "result_a"
         return func(one(ops[out]), a, b)
 
     def _common(self, p: Any, depth: int) -> dict[str, Any]:
-        if int(_num(p, "uv_noise_on", 0)) or _num(p, "jitter", 0):
-            self.warn(f"{p.type} {p.name}: UV noise / jitter is not rendered")
-        return {"mult": self._or(param_value(p, "color_mult"), depth, (1, 1, 1, 1)),
-                "offset": self._or(param_value(p, "color_offset"), depth, (0, 0, 0, 0)),
-                "nouvw": self._or(param_value(p, "nouvw_color"), depth, (0.5, 0.5, 0.5, 1)),
-                "default": self._or(param_value(p, "default_color"), depth, (0, 0, 0, 0)),
-                "invert": bool(int(_num(p, "invert", 0))), "alpha_from": int(_num(p, "alpha_from_intensity", 0)),
-                "alpha_mult": _num(p, "alpha_mult", 1.0), "alpha_offset": _num(p, "alpha_offset", 0.0),
-                "tile": int(_num(p, "tile", 1)) if p.type == "TexBitmap" else 1,
-                "placement": (int(_num(p, "placement_type", 0)),
-                              (_num(p, "u", 0.0), _num(p, "v", 0.0), _num(p, "w", 1.0), _num(p, "h", 1.0)))}
+        v = _view(p)
+        if v.flag("uv_noise_on", 0) or v.number("jitter", 0):
+            self.w.add(UNSUPPORTED_PARAMETER, p, f"{p.type} {p.name}: UV noise / jitter is not rendered")
+        return {"mult": self._or(v.value("color_mult"), depth, (1, 1, 1, 1)),
+                "offset": self._or(v.value("color_offset"), depth, (0, 0, 0, 0)),
+                "nouvw": self._or(v.value("nouvw_color"), depth, (0.5, 0.5, 0.5, 1)),
+                "default": self._or(v.value("default_color"), depth, (0, 0, 0, 0)),
+                "invert": v.flag("invert", 0), "alpha_from": v.integer("alpha_from_intensity", 0),
+                "alpha_mult": v.number("alpha_mult", 1.0), "alpha_offset": v.number("alpha_offset", 0.0),
+                "tile": v.integer("tile", 1) if p.type == "TexBitmap" else 1,
+                "placement": (v.integer("placement_type", 0),
+                              (v.number("u", 0.0), v.number("v", 0.0), v.number("w", 1.0), v.number("h", 1.0)))}
 
     def _checker(self, p: Any, depth: int) -> Tex | None:
-        white = self._or(param_value(p, "white_color"), depth, (1, 1, 1, 1))
-        black = self._or(param_value(p, "black_color"), depth, (0, 0, 0, 0))
-        uv = self.uvgen(param_value(p, "uvwgen"), p)
+        v = _view(p)
+        white = self._or(v.value("white_color"), depth, (1, 1, 1, 1))
+        black = self._or(v.value("black_color"), depth, (0, 0, 0, 0))
+        uv = self.uvgen(v.value("uvwgen"), p)
         common = self._common(p, depth)
+        note = f"TexChecker {p.name}: rendered as the average of its two colours"
         if uv is None:
             return self._mean_only(Checker(white, black, ChannelGen(FIRST_CHANNEL, np.eye(4), (0, 0, 0), (0, 0, 0)),
-                                           common), f"TexChecker {p.name}: rendered as the average of its two colours")
+                                           common), p, note)
         tex = Checker(white, black, uv, common)
-        self.mean_notes[id(tex)] = f"TexChecker {p.name}: rendered as the average of its two colours"
+        self.mean_notes[id(tex)] = (p, note)
         return tex
 
     def _bitmap(self, p: Any, depth: int) -> Tex | None:
-        ref = param_value(p, "bitmap")
+        v = _view(p)
+        ref = v.value("bitmap")
         buf = self.scene.get(ref.name) if isinstance(ref, PluginRef) else None
         if buf is None or buf.type != "BitmapBuffer":
-            self.warn(f"TexBitmap {p.name}: no BitmapBuffer")
+            self.w.add(INCOMPLETE_SCENE, p, f"TexBitmap {p.name}: no BitmapBuffer", "bitmap")
             return None
         img = self._image(buf)
         if img is None:
             return None
-        ft = int(_num(buf, "filter_type", 1))
+        bv = _view(buf)
+        ft = bv.integer("filter_type", 1)
         if ft not in (-1, 0):
-            self.warn(f"BitmapBuffer {buf.name}: filter_type {ft} rendered as a bilinear lookup without "
-                      "mip-mapping (no ray differentials; the pixel's samples average the texture)")
-        if int(_num(buf, "interpolation", 0)) not in (0, 3):
-            self.warn(f"BitmapBuffer {buf.name}: interpolation {int(_num(buf, 'interpolation', 0))} "
-                      "rendered as bilinear")
-        uv = self.uvgen(param_value(p, "uvwgen"), p)
+            self.w.add(APPROXIMATED, buf, f"BitmapBuffer {buf.name}: filter_type {ft} rendered as a bilinear lookup "
+                       "without mip-mapping (no ray differentials; the pixel's samples average the texture)",
+                       "filter_type")
+        if bv.integer("interpolation", 0) not in (0, 3):
+            self.w.add(APPROXIMATED, buf, f"BitmapBuffer {buf.name}: interpolation {bv.integer('interpolation', 0)} "
+                       "rendered as bilinear", "interpolation")
+        uv = self.uvgen(v.value("uvwgen"), p)
         common = self._common(p, depth)
         note = f"TexBitmap {p.name}: rendered as the image's average colour"
         if uv is None:
             return self._mean_only(Bitmap(img, ft == -1, ChannelGen(FIRST_CHANNEL, np.eye(4), (0, 0, 0), (0, 0, 0)),
-                                          common), note)
+                                          common), p, note)
         tex = Bitmap(img, ft == -1, uv, common)
-        self.mean_notes[id(tex)] = note
+        self.mean_notes[id(tex)] = (p, note)
         return tex
 
-    def _mean_only(self, tex: Tex, note: str) -> Tex:
-        self.warn(note)
+    def _mean_only(self, tex: Tex, p: Any, note: str) -> Tex:
+        self.w.add(APPROXIMATED, p, note)
         return Const(tex.mean)
 
     def _image(self, buf: Any) -> Image | None:
         """The BitmapBuffer's pixels as linear RGBA (8-bit files stay 8-bit with a decoding
         table), read once per file and buffer."""
-        path = str(param_value(buf, "file") or "")
+        path = str(_view(buf).value("file") or "")
         full = path if os.path.isabs(path) else os.path.join(self.base_dir, path)
         key = f"{full}|{buf.name}"
         if key in self.images:
             return self.images[key]
         self.images[key] = None
         if not path or not os.path.isfile(full):
-            self.warn(f"BitmapBuffer {buf.name}: file '{path}' not found")
+            self.w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: file '{path}' not found", "file")
             return None
         try:
             import OpenImageIO as oiio
@@ -496,7 +504,7 @@ class TextureEvaluator:
             is_byte = ib.spec().format.basetype == oiio.UINT8
             px = np.asarray(ib.get_pixels(oiio.UINT8 if is_byte else oiio.FLOAT))
         except Exception as exc:  # noqa: BLE001 - any image library failure is a warning, not a crash
-            self.warn(f"BitmapBuffer {buf.name}: cannot read '{path}' ({exc})")
+            self.w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: cannot read '{path}' ({exc})", "file")
             return None
         if px.ndim == 2:
             px = px[:, :, None]
@@ -528,44 +536,46 @@ class TextureEvaluator:
         if ref.name in self.uvgens:
             return self.uvgens[ref.name]
         g = self.scene[ref.name]
-        inner_ref = param_value(g, "uvwgen")
+        v = _view(g)
+        inner_ref = v.value("uvwgen")
         inner = self.uvgen(inner_ref, g, depth + 1) if inner_ref is not None else None
         out: UVGen | None
         if g.type == "UVWGenChannel":
-            m = param_value(g, "uvw_transform")
-            mat = m.to_4x4() if isinstance(m, Transform) else np.eye(4)
-            if "uvw_transform_tex" in g and isinstance(param_value(g, "uvw_transform_tex"), (PluginRef, OutputRef)):
-                self.warn(f"UVWGenChannel {g.name}: a textured uvw_transform_tex is not evaluated")
-            if isinstance(param_value(g, "tex_transform"), Transform) and not np.allclose(
-                    param_value(g, "tex_transform").to_4x4(), np.eye(4)):
-                self.warn(f"UVWGenChannel {g.name}: tex_transform is ignored")
-            out = ChannelGen(int(_num(g, "uvw_channel", 1)), mat,
-                             tuple(int(_num(g, f"wrap_{k}", 0)) for k in "uvw"),   # type: ignore[arg-type]
-                             tuple(int(_num(g, f"crop_{k}", 0)) for k in "uvw"),   # type: ignore[arg-type]
+            mat = v.transform("uvw_transform")
+            if "uvw_transform_tex" in g and v.texture("uvw_transform_tex") is not None:
+                self.w.add(UNSUPPORTED_PARAMETER, g, f"UVWGenChannel {g.name}: a textured uvw_transform_tex is not "
+                           "evaluated", "uvw_transform_tex")
+            if not np.allclose(v.transform("tex_transform"), np.eye(4)):
+                self.w.add(UNSUPPORTED_PARAMETER, g, f"UVWGenChannel {g.name}: tex_transform is ignored",
+                           "tex_transform")
+            out = ChannelGen(v.integer("uvw_channel", 1), mat,
+                             tuple(v.integer(f"wrap_{k}", 0) for k in "uvw"),   # type: ignore[arg-type]
+                             tuple(v.integer(f"crop_{k}", 0) for k in "uvw"),   # type: ignore[arg-type]
                              None if inner_ref is None else inner)
         elif g.type == "UVWGenMayaPlace2dTexture":
             def pick(name: str, default: float) -> float:
-                tex = param_value(g, name + "_tex") if name + "_tex" in g else None
-                return float(tex) if isinstance(tex, (int, float)) else _num(g, name, default)
+                tex = v.value(name + "_tex") if name + "_tex" in g else None
+                return float(tex) if isinstance(tex, (int, float)) else v.number(name, default)
             odd = [k for k, d in (("coverage_u", 1), ("coverage_v", 1), ("translate_frame_u", 0),
                                   ("translate_frame_v", 0), ("rotate_frame", 0), ("noise_u", 0), ("noise_v", 0))
-                   if pick(k, d) != d] + (["stagger"] if int(_num(g, "stagger", 0)) else [])
+                   if pick(k, d) != d] + (["stagger"] if v.flag("stagger", 0) else [])
             if odd:
-                self.warn(f"UVWGenMayaPlace2dTexture {g.name}: {', '.join(odd)} not rendered")
-            out = Place2dGen(int(_num(g, "uvw_channel", 1)), (pick("repeat_u", 1), pick("repeat_v", 1)),
+                self.w.add(UNSUPPORTED_PARAMETER, g, f"UVWGenMayaPlace2dTexture {g.name}: {', '.join(odd)} not "
+                           "rendered")
+            out = Place2dGen(v.integer("uvw_channel", 1), (pick("repeat_u", 1), pick("repeat_v", 1)),
                              (pick("offset_u", 0), pick("offset_v", 0)), pick("rotate_uv", 0),
-                             (bool(int(_num(g, "mirror_u", 0))), bool(int(_num(g, "mirror_v", 0)))),
-                             (bool(int(_num(g, "wrap_u", 1))), bool(int(_num(g, "wrap_v", 1)))),
+                             (v.flag("mirror_u", 0), v.flag("mirror_v", 0)),
+                             (v.flag("wrap_u", 1), v.flag("wrap_v", 1)),
                              None if inner_ref is None else inner)
         else:
-            self.warn(f"{g.type} {g.name}: UVW generator not supported; {owner.type} {owner.name} is rendered "
-                      "as its average colour")
+            self.w.add(UNSUPPORTED_PLUGIN, g, f"{g.type} {g.name}: UVW generator not supported; {owner.type} "
+                       f"{owner.name} is rendered as its average colour")
             out = None
         self.uvgens[ref.name] = out
         return out
 
 
-def _select(base: Tex, output: str | None, p: Any, warn: Any) -> Tex:
+def _select(base: Tex, output: str | None, p: Any, w: Warnings) -> Tex:
     """A TexBitmap/TexChecker output: color (default), out_alpha, out_intensity, out_transparency."""
     if output in (None, "color", "out_color"):
         return base
@@ -575,6 +585,6 @@ def _select(base: Tex, output: str | None, p: Any, warn: Any) -> Tex:
                                          np.ones(len(x))),
         "out_transparency": lambda x: _rgba(np.repeat(1.0 - np.asarray(x)[:, 3:4], 3, axis=1), np.ones(len(x)))}
     if output not in fns:
-        warn(f"{p.type} {p.name}: output '{output}' is not evaluated; using its colour")
+        w.add(UNSUPPORTED_PARAMETER, p, f"{p.type} {p.name}: output '{output}' is not evaluated; using its colour")
         return base
     return func(fns[output], base)
