@@ -9,6 +9,7 @@ import struct
 import numpy as np
 import pytest
 
+from vrtools.convert.codes import Notes
 from vrtools.vray.mesh import MeshError
 from vrtools.convert.merge import newell_normals
 from vrtools.convert.readers.abc import ops_matrix, read_abc, read_abc_frames
@@ -209,24 +210,24 @@ def test_vertex_scope_uv_velocities_and_arbitrary_params(tmp_path):
     mesh_obj = W.polymesh("m", [CUBE_P, CUBE_P + 1], CUBE_IDX, CUBE_COUNTS, ts=1,
                           uv=W.geom_param("uv", uv, "vtx"), velocities=vel, arb=arb)
     path = W.write_archive(tmp_path / "v.abc", [mesh_obj], [(1 / 48, [0.0])])   # 48 fps
-    notes: list[str] = []
+    notes = Notes()
     [mesh] = read_abc(path, notes=notes)
     uvch, map2 = mesh.channels
     assert (uvch.name, map2.name) == ("uv", "map2")
     np.testing.assert_allclose(uvch.values[uvch.corners, :2], uv[mesh.corners])   # vertex scope
     np.testing.assert_allclose(map2.values[map2.corners, :2], 2 * uv[mesh.corners])
     np.testing.assert_allclose(mesh.velocities, np.tile([[0.5, 0, 0]], (8, 1)))    # 24 / 48 per frame
-    assert any("Cd: arbitrary geometry parameter ignored" in n for n in notes)
-    assert any("notuv: arbitrary geometry parameter ignored" in n for n in notes)
+    assert any("Cd: arbitrary geometry parameter ignored" in n for n in notes.messages)
+    assert any("notuv: arbitrary geometry parameter ignored" in n for n in notes.messages)
 
 
 def test_velocities_without_frame_rate_assume_24_fps(tmp_path):
     path = W.write_archive(tmp_path / "v.abc", [
         W.polymesh("m", CUBE_P, CUBE_IDX, CUBE_COUNTS, velocities=np.tile([[48.0, 0, 0]], (8, 1)))])
-    notes: list[str] = []
+    notes = Notes()
     [mesh] = read_abc(path, notes=notes)
     np.testing.assert_allclose(mesh.velocities[:, 0], 2.0)
-    assert any("24 fps assumed" in n for n in notes)
+    assert any("24 fps assumed" in n for n in notes.messages)
 
 
 def test_animated_mesh_three_samples_three_frames(tmp_path):
@@ -378,22 +379,22 @@ def test_subd_is_read_as_its_cage_and_hidden_objects_are_skipped(tmp_path):
     subd.props[0].props.append(W.Array(".holes", "int32", 1, [np.array([2], np.int32)]))
     hidden = W.polymesh("h", CUBE_P + 5, CUBE_IDX, CUBE_COUNTS, visible=0)
     cam = W.Obj("cam", {"schema": "AbcGeom_Camera_v1"})
-    notes: list[str] = []
+    notes = Notes()
     [mesh] = read_abc(W.write_archive(tmp_path / "s.abc", [subd, hidden, cam]), notes=notes)
     assert mesh.name == "/s" and mesh.face_count == 6
     np.testing.assert_array_equal(mesh.face_hidden, [False, False, True, False, False, False])
-    assert any("control cage" in n for n in notes)
-    assert any("/h: hidden" in n for n in notes)
-    assert any("Camera objects are not read" in n for n in notes)
+    assert any("control cage" in n for n in notes.messages)
+    assert any("/h: hidden" in n for n in notes.messages)
+    assert any("Camera objects are not read" in n for n in notes.messages)
 
 
 def test_small_faces_dropped_with_note(tmp_path):
     pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
     path = W.write_archive(tmp_path / "t.abc", [W.polymesh("t", pts, [2, 1, 0, 0, 1], [3, 2])])
-    notes: list[str] = []
+    notes = Notes()
     [mesh] = read_abc(path, notes=notes)
     assert mesh.face_count == 1 and mesh.corners.tolist() == [2, 0, 1]
-    assert any("fewer than 3 corners" in n for n in notes)
+    assert any("fewer than 3 corners" in n for n in notes.messages)
 
 
 def test_explicit_dimensions_are_checked(tmp_path):
@@ -468,10 +469,10 @@ def test_fps_option_converts_velocities_without_a_frame_time(tmp_path):
     from vrtools.vray.vrmesh import read_vrmesh
     path = W.write_archive(tmp_path / "v.abc", [
         W.polymesh("m", CUBE_P, CUBE_IDX, CUBE_COUNTS, velocities=np.tile([[48.0, 0, 0]], (8, 1)))])
-    notes: list[str] = []
+    notes = Notes()
     [[mesh]] = read_meshes(str(path), ConvertOptions(fps=12.0), notes=notes)
     np.testing.assert_allclose(mesh.velocities[:, 0], 4.0)
-    assert not any("fps assumed" in n for n in notes)
+    assert not any("fps assumed" in n for n in notes.messages)
     out = tmp_path / "v.vrmesh"
     r = CliRunner().invoke(main, ["convert", str(path), str(out), "--fps", "12", "-q"])
     assert r.exit_code == 0, r.output

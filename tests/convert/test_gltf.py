@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from vrtools.convert.codes import Notes
 from vrtools.vray.mesh import MeshError
 from vrtools.convert.readers.gltf import read_gltf, read_gltf_image, read_gltf_materials
 
@@ -129,10 +130,10 @@ def test_trimesh_mesh_round_trip(tmp_path, ext):
     box = textured_box()
     path = tmp_path / f"box{ext}"
     box.export(path)
-    notes: list[str] = []
+    notes = Notes()
     [mesh] = read_gltf(path, notes=notes)
     mesh.validate()
-    assert notes == []
+    assert notes.messages == []
     np.testing.assert_array_equal(mesh.positions, box.vertices.astype(F32))
     np.testing.assert_array_equal(mesh.face_sizes, np.full(len(box.faces), 3))
     np.testing.assert_array_equal(mesh.corners, box.faces.reshape(-1))
@@ -330,11 +331,11 @@ def test_points_and_lines_skipped_with_a_note(tmp_path):
     g.node(mesh=1)
     g.mesh(g.simple(QUAD, [0, 1, 2]))
     g.node(mesh=2)
-    notes: list[str] = []
+    notes = Notes()
     [mesh] = read_gltf(g.write(tmp_path / "mix.glb"), notes=notes)
     assert mesh.face_count == 1
-    assert any("POINTS primitive skipped" in n for n in notes)
-    assert any("LINES primitive skipped" in n for n in notes)
+    assert any("POINTS primitive skipped" in n for n in notes.messages)
+    assert any("LINES primitive skipped" in n for n in notes.messages)
 
 
 def test_only_lines_is_an_error(tmp_path):
@@ -691,9 +692,9 @@ def test_unapplied_required_extension_is_noted(tmp_path):
     g = Gltf()
     one_mesh(g, g.simple(QUAD, [0, 1, 2]))
     g.doc["extensionsRequired"] = ["KHR_mesh_quantization", "KHR_texture_transform"]
-    notes: list[str] = []
+    notes = Notes()
     read_gltf(g.write(tmp_path / "e.glb"), notes=notes)
-    assert notes == ["required extension KHR_texture_transform is not applied (material extensions are passed "
+    assert notes.messages == ["required extension KHR_texture_transform is not applied (material extensions are passed "
                      "on as written in GltfMaterial.extensions)"]
 
 

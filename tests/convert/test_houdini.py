@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from vrtools.convert.codes import Notes
 from vrtools.vray.mesh import MeshError
 from vrtools.convert.readers import houdini_json as HJ
 from vrtools.convert.readers.houdini import decode_binary_json, is_houdini_path, load_houdini, read_houdini
@@ -257,12 +258,12 @@ def test_cube_polygon_run_flipped_to_counter_clockwise(tmp_path: Path) -> None:
 def test_mixed_sizes_nvertices_short_keys_and_degenerate_polygons(tmp_path: Path) -> None:
     pts = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0]]
     refs = [0, 1, 2] + [1, 4] + [0, 1, 2, 3] + [4]
-    notes: list[str] = []
+    notes = Notes()
     d = doc(pts, [poly_run([3, 2, 4, 1], rle=False, short=True)], refs)
     m = read_houdini(write(tmp_path, "m.geo", d), notes=notes)
     np.testing.assert_array_equal(m.face_sizes, [3, 4])
     np.testing.assert_array_equal(m.corners, [0, 2, 1, 0, 3, 2, 1])
-    assert any("dropped 2 polygon(s) with fewer than 3 vertices" in n for n in notes)
+    assert any("dropped 2 polygon(s) with fewer than 3 vertices" in n for n in notes.messages)
     d2 = doc(pts, [poly_run([3]), poly_run([2, 4], start=3), poly_run([1], start=9)], refs)
     m2 = read_houdini(write(tmp_path, "m2.geo", d2))
     np.testing.assert_array_equal(m2.corners, m.corners)
@@ -280,14 +281,14 @@ def test_poly_and_run_primitives_and_skipped_types(tmp_path: Path) -> None:
         [["type", "Sphere"], ["vertex", 11, "transform", [1, 0, 0, 0, 1, 0, 0, 0, 1]]],
         [["type", "PackedGeometry_run"], ["startvertex", 11, "nprimitives", 2]],
     ]
-    notes: list[str] = []
+    notes = Notes()
     mat = attr("shop_materialpath", [0, 1, 1, 0, 0, 1, 0, 0], strings=["/mat/a", "/mat/b"])
     m = read_houdini(write(tmp_path, "p.geo", doc(pts, prims, refs, prim=[mat])), notes=notes)
     np.testing.assert_array_equal(m.face_sizes, [3, 3, 3])
     np.testing.assert_array_equal(m.corners, [0, 2, 1, 0, 3, 2, 1, 3, 2])
     np.testing.assert_array_equal(m.material_ids, [0, 1, 1])
     assert m.material_names == ["/mat/a", "/mat/b"]
-    text = " | ".join(notes)
+    text = " | ".join(notes.messages)
     assert "skipped 2 open polygon primitive(s)" in text
     assert "skipped 1 Sphere primitive(s)" in text and "skipped 2 PackedGeometry primitive(s)" in text
 
@@ -298,7 +299,7 @@ def test_attributes_uv_normals_colours_velocities(tmp_path: Path) -> None:
     n_point = np.asarray(CUBE_P, float) / np.sqrt(3)
     cd_prim = np.eye(3)[[0, 1, 2, 0, 1, 2]] * 0.5
     vel = np.tile([[24.0, 0, -48.0]], (8, 1))
-    notes: list[str] = []
+    notes = Notes()
     d = cube_doc(point=[attr("N", n_point), attr("uv2", uv2_point, form="arrays"), attr("v", vel),
                         attr("pscale", np.ones(8))],
                  vertex=[attr("uv", uv_vertex)], prim=[attr("Cd", cd_prim)])
@@ -317,8 +318,8 @@ def test_attributes_uv_normals_colours_velocities(tmp_path: Path) -> None:
     assert cd.kind == "color"
     np.testing.assert_allclose(cd.values[cd.corners], np.repeat(cd_prim, 4, axis=0), atol=1e-7)
     np.testing.assert_allclose(m.velocities, vel / 24.0, atol=1e-7)
-    assert any("velocities" in n and "24 fps" in n for n in notes)
-    assert any("skipped attributes: point pscale" in n for n in notes)
+    assert any("velocities" in n and "24 fps" in n for n in notes.messages)
+    assert any("skipped attributes: point pscale" in n for n in notes.messages)
 
 
 def test_vertex_normals_and_point_colours(tmp_path: Path) -> None:
@@ -491,7 +492,7 @@ endExtra
 def test_classic_pgeometry(tmp_path: Path) -> None:
     path = tmp_path / "old.geo"
     path.write_text(CLASSIC)
-    notes: list[str] = []
+    notes = Notes()
     f = load_houdini(path, notes=notes)
     m = f.mesh
     assert f.format == "classic"
@@ -504,7 +505,7 @@ def test_classic_pgeometry(tmp_path: Path) -> None:
     np.testing.assert_allclose(uv.values[uv.corners][4:, :2], [[0, 0], [0.5, 0.5], [0.5, 0]])
     assert m.material_names == ["/obj/mat/b", "/obj/mat/a"]
     np.testing.assert_array_equal(m.material_ids, [0, 1])
-    assert any("1 open polygon" in n for n in notes) and any("1 Sphere" in n for n in notes)
+    assert any("1 open polygon" in n for n in notes.messages) and any("1 Sphere" in n for n in notes.messages)
 
 
 # --------------------------------------------------------------------------------------------

@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from vrtools.convert.codes import Notes
+from vrtools.diagnostics import Severity, SourceLoc
 from vrtools.vray.mesh import MeshError
 from vrtools.convert.readers.obj import MaterialInfo, load_obj, read_mtl, read_obj, read_obj_materials
 
@@ -73,7 +75,7 @@ def test_mixed_forms_fill_missing_uvs_and_normals(tmp_path: Path) -> None:
     text += "f 1/1/1 2/1/1 3/1/1\n"          # all three
     text += "f 1 3 4\n"                      # nothing: uv (0,0,0) appended, flat normal +z
     text += "f 1//1 2/1 4\n"                 # mixed within one face
-    notes: list[str] = []
+    notes = Notes()
     f = load_obj(write(tmp_path, text), notes=notes)
     m = f.mesh
     (uv,) = m.channels
@@ -82,8 +84,8 @@ def test_mixed_forms_fill_missing_uvs_and_normals(tmp_path: Path) -> None:
     # normals: vn 1 0 0, then one flat normal per face lacking some vn (faces 1 and 2, both +z)
     assert m.normals.tolist() == [[1, 0, 0], [0, 0, 1], [0, 0, 1]]
     assert m.normal_corners.tolist() == [0, 0, 0, 1, 1, 1, 0, 2, 2]
-    assert any("no texture coordinate" in n for n in notes) and any("no normal" in n for n in notes)
-    assert f.notes == notes
+    assert any("no texture coordinate" in n for n in notes.messages) and any("no normal" in n for n in notes.messages)
+    assert f.notes == notes.diagnostics
 
 
 def test_flat_normal_of_a_tilted_quad(tmp_path: Path) -> None:
@@ -151,11 +153,11 @@ def test_vertex_colours(tmp_path: Path) -> None:
 
 def test_partial_colours_alpha_and_w(tmp_path: Path) -> None:
     text = "v 0 0 0 1 0 0 0.5\nv 1 0 0\nv 1 1 0 2\nf 1 2 3\n"   # rgba, none, x y z w
-    notes: list[str] = []
+    notes = Notes()
     m = read_obj(write(tmp_path, text), notes=notes)
     assert m.positions.tolist() == [[0, 0, 0], [1, 0, 0], [1, 1, 0]]
     assert m.channels[0].values.tolist() == [[1, 0, 0], [1, 1, 1], [1, 1, 1]]
-    assert any("no colour" in n for n in notes)
+    assert any("no colour" in n for n in notes.messages)
 
 
 def test_continuations_comments_crlf_bom_and_whitespace(tmp_path: Path) -> None:
@@ -186,11 +188,16 @@ def test_old_mac_line_ends(tmp_path: Path) -> None:
 
 def test_skipped_statements_are_noted(tmp_path: Path) -> None:
     text = SQUARE + "l 1 2\np 3\nvp 0.5\nf 1 2 3\nfrobnicate 7\n"
-    notes: list[str] = []
+    notes = Notes()
     m = read_obj(write(tmp_path, text), notes=notes)
     assert m.face_count == 1
-    assert any("l, p, vp" in n for n in notes)
-    assert any("frobnicate" in n and "line 9" in n for n in notes)
+    assert any("l, p, vp" in n for n in notes.messages)
+    assert any("frobnicate" in n and "line 9" in n for n in notes.messages)
+    freeform, unknown = notes.diagnostics                    # each a Diagnostic at its first line
+    path = str(tmp_path / "m.obj")
+    assert (freeform.code, freeform.name, freeform.severity) == ("VRC01", "skipped-geometry", Severity.WARNING)
+    assert freeform.loc == SourceLoc(path, 5, 1)             # "l 1 2", the first skipped one
+    assert (unknown.code, unknown.name, unknown.loc) == ("VRC02", "skipped-data", SourceLoc(path, 9, 1))
 
 
 def test_mtllib_materials(tmp_path: Path) -> None:
@@ -199,7 +206,7 @@ def test_mtllib_materials(tmp_path: Path) -> None:
         "# materials\nnewmtl red\nKd 1 0 0\nmap_Kd -s 1 1 1 -o 0.5 0.5 -clamp on tex dir/red.png\n"
         "Ns 96.5\nd 0.5\nillum 2\n\nnewmtl glass\r\nKd 0.2\r\nTr 0.25\r\nmap_Bump bump.png\r\n")
     text = "mtllib lib/mats.mtl\nmtllib missing.mtl\n" + SQUARE + "usemtl red\nf 1 2 3\nusemtl glass\nf 1 3 4\n"
-    notes: list[str] = []
+    notes = Notes()
     f = load_obj(write(tmp_path, text), notes=notes)
     assert f.mtllibs == [str(tmp_path / "lib" / "mats.mtl"), str(tmp_path / "missing.mtl")]
     red, glass = f.materials
@@ -210,7 +217,7 @@ def test_mtllib_materials(tmp_path: Path) -> None:
     assert glass.params == {"Tr": "0.25", "map_Bump": "bump.png"}
     assert f.material("glass") is glass and f.material("nope") is None
     assert f.mesh.material_names == ["red", "glass"]
-    assert any("missing.mtl" in n for n in notes)
+    assert any("missing.mtl" in n for n in notes.messages)
 
 
 def test_read_mtl_errors(tmp_path: Path) -> None:
@@ -226,9 +233,10 @@ def test_read_mtl_errors(tmp_path: Path) -> None:
 
 def test_broken_mtl_is_a_note_not_an_error(tmp_path: Path) -> None:
     (tmp_path / "bad.mtl").write_text("newmtl a\nNs many\n")
-    notes: list[str] = []
+    notes = Notes()
     f = load_obj(write(tmp_path, "mtllib bad.mtl\n" + SQUARE + "usemtl a\nf 1 2 3\n"), notes=notes)
-    assert f.materials == [] and any("Ns" in n for n in notes)
+    assert f.materials == [] and any("Ns" in n for n in notes.messages)
+    assert [(d.code, d.loc) for d in notes] == [("VRC09", SourceLoc(str(tmp_path / "bad.mtl"), 2, 1))]  # at the error
     assert f.mesh.material_names == ["a"]
 
 
@@ -425,10 +433,12 @@ def test_read_obj_materials_without_the_geometry(tmp_path: Path) -> None:
     (tmp_path / "c.mtl").write_text("newmtl two\nNs 5\n")
     (tmp_path / "d.mtl").write_text("newmtl three\n")
     text = "# x\n  mtllib a b.mtl\n" + SQUARE + "mtllib c.mtl d.mtl gone.mtl # comment\nf 1 2 3\n"
-    notes: list[str] = []
+    notes = Notes()
     mats = read_obj_materials(write(tmp_path, text), notes=notes)
     assert [m.name for m in mats] == ["one", "two", "three"] and mats[1].shininess == 5.0
-    assert notes == ["material library 'gone.mtl' (line 7) not found: materials have names only"]
+    assert notes.messages == ["material library 'gone.mtl' (line 7) not found: materials have names only"]
+    [note] = notes
+    assert note.code == "VRC09" and note.loc == SourceLoc(str(tmp_path / "m.obj"), 7, 1)
     assert [m.name for m in load_obj(tmp_path / "m.obj").materials] == ["one", "two", "three"]
 
 

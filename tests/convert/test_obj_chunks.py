@@ -73,10 +73,11 @@ def test_pieces_do_not_change_the_result(tmp_path: Path, newline: str) -> None:
     assert m.channels[0].name == "uv" and m.channels[1].name == "color" and m.normals is not None
     assert m.material_names == ["default", "m2", "m1", "m0"] and m.smoothing_groups.max() == 37
     assert whole.object_names == ["first", "part1", "part0"] and whole.group_names == ["a b", "default"]
-    assert any("no texture coordinate" in n for n in whole.notes)
-    assert any("no normal" in n for n in whole.notes)
-    assert any("no colour" in n for n in whole.notes)
-    assert any("frobnicate" in n for n in whole.notes) and any("missing.mtl" in n for n in whole.notes)
+    notes = [d.message for d in whole.notes]
+    assert any("no texture coordinate" in n for n in notes)
+    assert any("no normal" in n for n in notes)
+    assert any("no colour" in n for n in notes)
+    assert any("frobnicate" in n for n in notes) and any("missing.mtl" in n for n in notes)
     # relative indices resolved against the elements before the line: face 0 is vertices 0..3
     assert m.corners[:4].tolist() == [0, 1, 2, 3] and m.corners[-3:].tolist() == [0, 1, 2]
     assert whole.face_lines[:3].tolist() == [15, 16, 17]

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from vrtools.convert.codes import Notes
 from vrtools.vray.mesh import MeshError
 from vrtools.convert.readers.ply import load_ply, read_ply, read_ply_header
 
@@ -89,7 +90,7 @@ def test_colours_normals_uvs_and_other_properties(tmp_path: Path, fmt: str) -> N
     faces = [[[0, 1, 2], 3.5]]
     data = ply(fmt, [("vertex", props, verts),
                      ("face", [("list", "uchar", "uint", "vertex_index"), ("float", "quality")], faces)])
-    notes: list[str] = []
+    notes = Notes()
     m = read_ply(write(tmp_path, data), notes=notes)
     assert m.positions.tolist() == [[0, 0, 0], [1, 0, 0], [1, 1, 0]]
     assert m.normals.tolist() == [[0, 0, 1], [0, 1, 0], [1, 0, 0]]
@@ -100,7 +101,10 @@ def test_colours_normals_uvs_and_other_properties(tmp_path: Path, fmt: str) -> N
     assert (col.name, col.kind) == ("color", "color")
     np.testing.assert_allclose(col.values, [[1, 0, 0.2], [0, 1, 0], [0, 0, 1]], atol=1e-7)
     assert col.corners.tolist() == [0, 1, 2]
-    assert notes == ["skipped vertex properties: flags", "skipped face properties: quality"]
+    assert notes.messages == ["skipped vertex properties: flags", "skipped face properties: quality"]
+    lines = data.split(b"\n")                       # each note at its property's header line
+    assert [(d.code, lines[d.loc.line - 1]) for d in notes] == [("VRC02", b"property int flags"),
+                                                                ("VRC02", b"property float quality")]
 
 
 @pytest.mark.parametrize("names", [("u", "v"), ("texture_u", "texture_v"), ("texture_s", "texture_t")])
@@ -164,13 +168,13 @@ def test_mixed_face_sizes_with_unknown_elements_in_the_way(tmp_path: Path, fmt: 
                      ("material", [("float", "shine")], [[0.5], [0.25]]),
                      ("face", face_props, faces),
                      ("tail", [("int", "x")], [[1]])])
-    notes: list[str] = []
+    notes = Notes()
     m = read_ply(write(tmp_path, data), notes=notes)
     assert m.face_sizes.tolist() == sizes.tolist()
     assert m.corners.tolist() == [i for f in faces for i in f[1]]
     assert m.positions.tolist() == SQUARE
-    assert "skipped elements: edge, material, tail" in notes
-    assert "skipped face properties: flags, quality" in notes
+    assert "skipped elements: edge, material, tail" in notes.messages
+    assert "skipped face properties: flags, quality" in notes.messages
 
 
 @pytest.mark.parametrize("fmt", FORMATS[1:])

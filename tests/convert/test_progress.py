@@ -1,6 +1,6 @@
 """Progress of one big conversion: the overall fraction (bytes read, triangulation, voxels written,
-preview) rises and ends at exactly one 1.0; the terminal bar draws it; the CLI shows it only on
-a terminal, for big inputs, and never with --quiet."""
+preview) rises and ends at exactly one 1.0; the CLI shows it with vrtools.progress's bar only on
+a terminal, for big inputs, and never with --quiet (the bar itself: tests/test_progress.py)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import pytest
 from click.testing import CliRunner
 
 from vrtools import cli
+from vrtools import progress as bars
 from vrtools.convert import progress as P
 from vrtools.convert.pipeline import ConvertOptions, convert
 from vrtools.convert.readers import obj
@@ -83,48 +84,6 @@ class Tty(io.StringIO):
         return True
 
 
-def test_bar_draws_on_one_line_and_ends_it() -> None:
-    stream = Tty()
-    bar = P.ProgressBar("m.obj", stream, width=10, interval=0.0)
-    bar("read", 0.25)
-    bar("voxels", 0.5)
-    bar("done", 1.0)
-    text = stream.getvalue()
-    assert text.count("\r") == 3 and text.endswith("] 100%\n") and text.count("\n") == 1
-    assert "m.obj  read        [##........]  25%" in text and "[#####.....]  50%" in text
-
-
-def test_an_unfinished_bar_is_ended_by_close() -> None:
-    stream = Tty()
-    bar = P.ProgressBar("m", stream, interval=0.0)
-    bar.close()
-    assert stream.getvalue() == ""                  # nothing drawn: nothing to end
-    bar("read", 0.3)
-    bar.close()
-    bar.close()
-    assert stream.getvalue().endswith("30%\n") and stream.getvalue().count("\n") == 1
-
-
-def test_bar_redraws_at_most_every_interval_but_always_the_end() -> None:
-    stream = Tty()
-    bar = P.ProgressBar("m", stream, interval=3600.0)
-    for k in range(100):
-        bar("read", k / 100)
-    bar("done", 1.0)
-    assert stream.getvalue().count("\r") == 2        # the first drawing and the final one
-
-
-def test_bar_draws_at_once_on_a_freshly_booted_machine(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The monotonic clock starts near 0 at boot: the first call draws, whatever the clock says."""
-    monkeypatch.setattr(P.time, "monotonic", lambda: 0.01)
-    stream = Tty()
-    bar = P.ProgressBar("m", stream, interval=0.1)
-    bar("read", 0.2)
-    assert stream.getvalue().count("\r") == 1 and "20%" in stream.getvalue()
-    bar("read", 0.3)                                  # same instant: inside the interval, not redrawn
-    assert stream.getvalue().count("\r") == 1
-
-
 def test_cli_reporters(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     src = grid_obj(tmp_path / "g.obj", 5)
     assert cli._convert_reporters([str(src)], quiet=False, stream=io.StringIO()) == (None, None)  # not a tty
@@ -133,7 +92,32 @@ def test_cli_reporters(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     assert callable(tell) and bar is None                  # small input: stage lines
     monkeypatch.setattr(cli, "BIG_INPUT_BYTES", 1)
     tell, bar = cli._convert_reporters([str(src)], quiet=False, stream=Tty())
-    assert tell is None and isinstance(bar, P.ProgressBar)
+    assert tell is None and isinstance(bar, bars.ProgressBar)
+    assert not hasattr(P, "ProgressBar")                    # one progress bar in vrtools: vrtools.progress
+
+
+def test_cli_bar_draws_the_conversion_and_ends_its_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    src = grid_obj(tmp_path / "g.obj", 5)
+    monkeypatch.setattr(cli, "BIG_INPUT_BYTES", 1)
+    monkeypatch.setattr(bars.time, "monotonic", lambda: 0.01)   # one instant: only the first and last drawn
+    stream = Tty()
+    monkeypatch.setattr(cli.sys, "stderr", stream)
+    [result] = cli._convert_one(([str(src)], str(tmp_path / "g.vrmesh"), ConvertOptions(), False))
+    text = stream.getvalue()
+    assert text.startswith("\rg.obj  read        [") and text.endswith("] 100%\n") and text.count("\n") == 1
+    assert result.triangles == 32
+
+
+def test_cli_bar_line_is_ended_when_the_conversion_fails(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    src = tmp_path / "bad.obj"
+    src.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")             # vertex 9 does not exist
+    monkeypatch.setattr(cli, "BIG_INPUT_BYTES", 1)
+    stream = Tty()
+    monkeypatch.setattr(cli.sys, "stderr", stream)
+    with pytest.raises(Exception, match="vertex 9"):
+        cli._convert_one(([str(src)], str(tmp_path / "bad.vrmesh"), ConvertOptions(), False))
+    text = stream.getvalue()
+    assert "%" in text and text.endswith("\n") and not (tmp_path / "bad.vrmesh").exists()
 
 
 def test_cli_without_a_terminal_prints_no_bar(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -7,6 +7,7 @@ import sys
 import numpy as np
 import pytest
 
+from vrtools.convert.codes import Notes
 from vrtools.vray.mesh import MeshError
 from vrtools.convert.readers.usd import read_usd, read_usd_frames
 
@@ -351,9 +352,9 @@ def test_invisible_inactive_and_guide_meshes_skipped(tmp_path):
     define_mesh(stage, "/guide").CreatePurposeAttr(UsdGeom.Tokens.guide)
     define_mesh(stage, "/render").CreatePurposeAttr(UsdGeom.Tokens.render)
     stage.Save()
-    notes: list[str] = []
+    notes = Notes()
     assert [m.name for m in read_usd(path, notes=notes)] == ["/keep", "/render"]
-    assert any("/guide: purpose 'guide' skipped" in n for n in notes)
+    assert any("/guide: purpose 'guide' skipped" in n for n in notes.messages)
 
 
 def test_instances_are_expanded(tmp_path):
@@ -391,12 +392,12 @@ def test_degenerate_faces_dropped_with_a_note(tmp_path):
     primvar(mesh, "st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying,
             [(i, 0) for i in range(9)])
     stage.Save()
-    notes: list[str] = []
+    notes = Notes()
     m = read_usd(path, notes=notes)[0]
     np.testing.assert_array_equal(m.face_sizes, [4, 3])
     np.testing.assert_array_equal(m.corners, INDICES)
     np.testing.assert_array_equal(m.channels[0].corners, [0, 1, 2, 3, 6, 7, 8])
-    assert any("1 faces with fewer than 3 corners dropped" in n for n in notes)
+    assert any("1 faces with fewer than 3 corners dropped" in n for n in notes.messages)
 
 
 def test_empty_stage(tmp_path):

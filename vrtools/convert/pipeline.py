@@ -11,7 +11,10 @@ from typing import Callable, Iterator
 
 import numpy as np
 
+from ..diagnostics import Diagnostic
 from ..vray.mesh import MeshError, TriMesh
+from . import codes as C
+from .codes import Notes, file_loc
 from .mesh import MeshData
 from .progress import ProgressCallback, StageProgress
 from .triangulate import TriangulationReport, triangulate
@@ -75,7 +78,7 @@ class ConvertResult:
     seconds: float
     voxels: int | None = None
     bytes: int = 0
-    notes: list[str] = field(default_factory=list)
+    notes: list[Diagnostic] = field(default_factory=list)   # VRC codes (vrtools.convert.codes)
 
     def summary(self) -> str:
         vox = f", {self.voxels} voxels" if self.voxels is not None else ""
@@ -87,11 +90,11 @@ class ConvertResult:
 
 def read_meshes(path: str, options: ConvertOptions | None = None,
                 progress: Callable[[int, int], None] | None = None,
-                notes: list[str] | None = None) -> list[list[MeshData]]:
+                notes: Notes | None = None) -> list[list[MeshData]]:
     """Frames of meshes from one file: ``[[mesh, ...], ...]`` (one frame unless animated: USD time
     samples, a multi-frame .vrmesh, a .vrscene with ``vrscene_frames``).
     ``progress(bytes_read, file_size)`` follows the reading where the reader reports it (OBJ);
-    what a reader skips goes to ``notes``."""
+    what the Houdini, Alembic and .vrscene readers skip goes to ``notes``."""
     o = options or ConvertOptions()
     ext = Path(path).suffix.lower()
     if not os.path.isfile(path):
@@ -124,7 +127,8 @@ def read_meshes(path: str, options: ConvertOptions | None = None,
             timed = read_vrscene_frames(path, o.vrscene_frames, node=o.node, apply_transform=o.apply_transform,
                                         whole_scene=o.whole_scene, notes=notes)
             if notes is not None:
-                notes.append(f"{Path(path).name}: frames at key times {', '.join(f'{t:g}' for t, _ in timed)}")
+                notes.add(C.FRAMES, f"{Path(path).name}: frames at key times {', '.join(f'{t:g}' for t, _ in timed)}",
+                          loc=file_loc(path))
             return [meshes for _, meshes in timed]
         return [read_vrscene(path, node=o.node, apply_transform=o.apply_transform, whole_scene=o.whole_scene,
                              notes=notes)]
@@ -169,13 +173,13 @@ def _tri_to_mesh(tri: TriMesh, path: str) -> MeshData:
                     edge_visibility=tri.edge_visibility, name=tri.name, source=path)
 
 
-def process(mesh: MeshData, o: ConvertOptions, notes: list[str]) -> tuple[TriMesh, TriangulationReport]:
+def process(mesh: MeshData, o: ConvertOptions, notes: Notes) -> tuple[TriMesh, TriangulationReport]:
     """Units, axes, scale, welding, normals, then triangulation and unwrapping, in that order."""
     from . import process as P
     if o.meters_per_unit is not None and P.convert_units(mesh, o.meters_per_unit):
-        notes.append(f"units: scaled to {o.meters_per_unit:g} m per unit")
+        notes.add(C.PROCESSED, f"units: scaled to {o.meters_per_unit:g} m per unit")
     if o.up is not None and P.set_up_axis(mesh, o.up, o.source_up):
-        notes.append(f"up axis: rotated to +{o.up.upper()}")
+        notes.add(C.PROCESSED, f"up axis: rotated to +{o.up.upper()}")
     if o.flip is not None:
         if o.flip not in P.AXIS_FLIPS:
             raise MeshError(f"unknown flip '{o.flip}': expected {', '.join(sorted(P.AXIS_FLIPS))}", mesh.source)
@@ -185,25 +189,25 @@ def process(mesh: MeshData, o: ConvertOptions, notes: list[str]) -> tuple[TriMes
     if o.weld is not None:
         removed = P.weld(mesh, o.weld)
         if removed:
-            notes.append(f"weld: merged {removed} vertices")
+            notes.add(C.PROCESSED, f"weld: merged {removed} vertices")
     if o.smooth_angle is not None and P.smooth_normals(mesh, o.smooth_angle):
-        notes.append(f"normals: smoothed at {o.smooth_angle:g} degrees")
+        notes.add(C.PROCESSED, f"normals: smoothed at {o.smooth_angle:g} degrees")
     if o.flip_normals or o.flip_face_normals:
         P.reverse_winding(mesh)
     if (o.flip_normals or o.flip_vertex_normals) and not P.flip_vertex_normals(mesh) and o.flip_vertex_normals:
-        notes.append("--flip-vertex-normals: the mesh has no normals to flip")
+        notes.add(C.OPTION_WITHOUT_EFFECT, "--flip-vertex-normals: the mesh has no normals to flip")
     tri, report = triangulate(mesh)
     if o.clean:
         removed = P.remove_duplicate_faces(tri)
         if removed:
-            notes.append(f"clean: dropped {removed} duplicate triangle(s)")
+            notes.add(C.PROCESSED, f"clean: dropped {removed} duplicate triangle(s)")
     if report.degenerate:
-        notes.append(f"dropped {report.degenerate} degenerate polygon(s)")
+        notes.add(C.DROPPED_FACES, f"dropped {report.degenerate} degenerate polygon(s)")
     if o.unwrap:
         P.unwrap(tri, max_faces=o.unwrap_max_faces)
-        notes.append(f"unwrap: new map channel {len(tri.channels)} 'unwrap'")
+        notes.add(C.PROCESSED, f"unwrap: new map channel {len(tri.channels)} 'unwrap'")
     elif not any(c.kind == "uv" for c in tri.channels):
-        notes.append("the mesh has no UVs: add --unwrap for a map channel made by xatlas")
+        notes.add(C.NO_UVS, "the mesh has no UVs: add --unwrap for a map channel made by xatlas")
     return tri, report
 
 
@@ -237,7 +241,7 @@ def frame_file_name(output: str, number: int, padding: int = 4) -> str:
     return str(out.with_name(f"{out.stem}_{number:0{max(1, padding)}d}{out.suffix}"))
 
 
-def iter_frames(inputs: list[str], o: ConvertOptions, notes: list[str],
+def iter_frames(inputs: list[str], o: ConvertOptions, notes: Notes,
                 progress: Callable[[str], None] | None = None,
                 tracker: StageProgress | None = None) -> Iterator[TriMesh]:
     """The processed frames of ``inputs`` in order, one at a time: each input's frames after the
@@ -257,7 +261,8 @@ def iter_frames(inputs: list[str], o: ConvertOptions, notes: list[str],
         if any(c not in (1, n) for c in counts):
             raise MeshError("--merge-files: the inputs have " + ", ".join(map(str, counts)) + " frames; "
                             "each needs the same number (or one, shared by every frame)", inputs[0])
-        notes.append(f"merge files: {len(inputs)} inputs merged into {'one frame' if n == 1 else f'each of {n} frames'}")
+        notes.add(C.FRAMES, f"merge files: {len(inputs)} inputs merged into "
+                  + ("one frame" if n == 1 else f"each of {n} frames"))
         from .merge import merge_meshes
         for k in range(n):
             parts = [m for f in per_file for m in (f[k] if len(f) > 1 else f[0])]
@@ -306,7 +311,7 @@ def convert(inputs: list[str], output: str, options: ConvertOptions | None = Non
     t0 = time.perf_counter()
     _check_output(inputs, output, o)
     tracker = StageProgress(on_progress, len(inputs))
-    notes: list[str] = []
+    notes = Notes()
     frames = list(iter_frames(inputs, o, notes, progress, tracker))
     if not frames:
         raise MeshError("no mesh found in the input", inputs[0] if inputs else None)
@@ -315,7 +320,7 @@ def convert(inputs: list[str], output: str, options: ConvertOptions | None = Non
     return result
 
 
-def write_frames(frames: list[TriMesh], output: str, o: ConvertOptions, inputs: list[str], notes: list[str],
+def write_frames(frames: list[TriMesh], output: str, o: ConvertOptions, inputs: list[str], notes: Notes,
                  t0: float, progress: Callable[[str], None] | None = None,
                  tracker: StageProgress | None = None) -> ConvertResult:
     """Write processed frames to ``output`` (its extension chooses the format) and summarise."""
@@ -329,7 +334,7 @@ def write_frames(frames: list[TriMesh], output: str, o: ConvertOptions, inputs: 
         if o.append and os.path.isfile(output):
             old = read_vrmesh(output)
             frames = [old.mesh(i) for i in range(old.frame_count)] + frames
-            notes.append(f"append: {old.frame_count} frame(s) kept, {len(frames) - old.frame_count} added")
+            notes.add(C.FRAMES, f"append: {old.frame_count} frame(s) kept, {len(frames) - old.frame_count} added")
         info = write_vrmesh(output, frames, faces_per_voxel=o.faces_per_voxel, preview_faces=o.preview_faces,
                             preview_type=o.preview_type, exporter_info=f"vrtool convert {' '.join(inputs)}",
                             first_map_channel=o.map_channel,
@@ -341,16 +346,18 @@ def write_frames(frames: list[TriMesh], output: str, o: ConvertOptions, inputs: 
         write_vrscene(output, frames[:1], nodes=o.scene_nodes, proxy_file=o.proxy_node, materials=materials,
                       first_map_channel=o.map_channel)
         if len(frames) > 1:
-            notes.append("a .vrscene gets the first frame only (--one-frame-per-file writes one per frame)")
+            notes.add(C.FIRST_FRAME_ONLY, "a .vrscene gets the first frame only (--one-frame-per-file writes one per "
+                      "frame)")
     else:
         _write_trimesh_file(output, first)
         if len(frames) > 1:
-            notes.append(f"a {ext} gets the first frame only (--one-frame-per-file writes one per frame)")
+            notes.add(C.FIRST_FRAME_ONLY, f"a {ext} gets the first frame only (--one-frame-per-file writes one per "
+                      "frame)")
     if tracker is not None and ext != ".vrmesh":
         tracker.write("write", 1, 1)
     return ConvertResult(output, len(frames), first.triangle_count, len(first.positions), len(first.channels),
                          len(set(first.material_ids.tolist())) if first.material_ids is not None else 1,
-                         time.perf_counter() - t0, voxels, os.path.getsize(output), notes)
+                         time.perf_counter() - t0, voxels, os.path.getsize(output), notes.diagnostics)
 
 
 def convert_frames_per_file(inputs: list[str], output: str, options: ConvertOptions | None = None,
@@ -363,7 +370,7 @@ def convert_frames_per_file(inputs: list[str], output: str, options: ConvertOpti
     o = options or ConvertOptions()
     _check_output(inputs, output, o)
     tracker = StageProgress(on_progress, len(inputs))
-    notes: list[str] = []
+    notes = Notes()
     results: list[ConvertResult] = []
     written: list[str] = []
     try:
@@ -373,7 +380,7 @@ def convert_frames_per_file(inputs: list[str], output: str, options: ConvertOpti
             _check_output(inputs, name, o)
             results.append(write_frames([tri], name, o, inputs, notes, t0, progress))
             written.append(name)
-            notes = []
+            notes = Notes()
             t0 = time.perf_counter()
     except BaseException:
         for name in written:
@@ -406,7 +413,7 @@ def convert_nodes(inputs: list[str], output: str, options: ConvertOptions | None
             while stem in seen:
                 stem += "_"
             seen.add(stem)
-            notes: list[str] = []
+            notes = Notes()
             tri, _ = process(bake_transform(mesh), o, notes)
             results.append(write_frames([tri], str(out.with_name(f"{out.stem}_{stem}{out.suffix}")), o,
                                         [path], notes, t0, progress))

@@ -1,23 +1,19 @@
-"""Progress of one conversion as a single fraction, and a text bar that shows it on a terminal.
+"""Progress of one conversion as a single fraction, for the progress display of
+:mod:`vrtools.progress`.
 
 :class:`StageProgress` turns what each step reports (bytes of the input read, triangulation done,
 geometry voxels written ``n`` of ``N``, the preview) into one overall fraction from 0 to 1 that
-never goes back, for a ``callback(stage, fraction)``. The stages' shares of the bar are their
-typical shares of the time of an OBJ -> .vrmesh conversion (``bench/convert.py``), so the bar
-moves about evenly; they are estimates, not measurements of the running conversion.
-:class:`ProgressBar` is such a callback drawing one line on a stream (stderr), redrawn at most ten
-times a second, finished with a newline at 1.
+never goes back, for a ``callback(stage, fraction)`` such as :func:`vrtools.progress.terminal_bar`'s
+bar. The stages' shares of the bar are their typical shares of the time of an OBJ -> .vrmesh
+conversion (``bench/convert.py``), so the bar moves about evenly; they are estimates, not
+measurements of the running conversion.
 """
 
 from __future__ import annotations
 
-import sys
-import time
-from typing import Callable, TextIO
+from ..progress import ProgressCallback
 
-ProgressCallback = Callable[[str, float], None]
-"""``callback(stage, fraction)``: the stage running ("read", "triangulate", "voxels", "preview",
-"write", "done") and the overall fraction done, 0..1, non-decreasing, 1 exactly once at the end."""
+__all__ = ["PREVIEW_SHARE", "READ_SHARE", "TRIANGULATE_SHARE", "VOXEL_SHARE", "ProgressCallback", "StageProgress"]
 
 # shares of the whole: per input, reading and triangulating; then writing the output
 READ_SHARE, TRIANGULATE_SHARE, VOXEL_SHARE, PREVIEW_SHARE = 0.45, 0.07, 0.44, 0.04
@@ -28,7 +24,9 @@ class StageProgress:
 
     ``inputs`` is the number of files read (each gets an equal part of the reading and
     triangulating share). A fraction is passed on only when it grew (or the stage changed), so
-    the callback sees a non-decreasing sequence that ends with exactly one 1.0 (:meth:`finish`)."""
+    the callback sees a non-decreasing sequence that ends with exactly one 1.0 (:meth:`finish`).
+    The stages, in order: "read", "triangulate", "voxels" and "preview" (a .vrmesh) or "write"
+    (other outputs), "done"."""
 
     def __init__(self, callback: ProgressCallback | None, inputs: int = 1) -> None:
         self.callback = callback
@@ -67,39 +65,3 @@ class StageProgress:
         """Everything is written: the one and only 1.0."""
         self._emit("done", 1.0)
         self.done = True
-
-
-class ProgressBar:
-    """A :data:`ProgressCallback` drawing ``label  stage  [#####.....]  42%`` on one line of
-    ``stream`` (redrawn with a carriage return, at most every ``interval`` seconds; the final 1.0
-    is always drawn and ends the line)."""
-
-    def __init__(self, label: str, stream: TextIO | None = None, width: int = 30, interval: float = 0.1) -> None:
-        self.label = label
-        self.stream = stream if stream is not None else sys.stderr
-        self.width = width
-        self.interval = interval
-        self.shown: float | None = None       # monotonic time of the last drawing (None: never drawn)
-        self.open = False                     # a line is drawn and not ended yet
-
-    def __call__(self, stage: str, fraction: float) -> None:
-        now = time.monotonic()
-        final = fraction >= 1.0
-        if not final and self.shown is not None and now - self.shown < self.interval:
-            return
-        self.shown = now
-        filled = int(round(self.width * fraction))
-        bar = "#" * filled + "." * (self.width - filled)
-        self.stream.write(f"\r{self.label}  {stage:<11} [{bar}] {fraction * 100:3.0f}%")
-        self.open = not final
-        if final:
-            self.stream.write("\n")
-        self.stream.flush()
-
-    def close(self) -> None:
-        """End a line left unfinished (the conversion failed), so that what follows starts on
-        its own line."""
-        if self.open:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.open = False

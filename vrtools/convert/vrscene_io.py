@@ -28,9 +28,11 @@ import numpy as np
 from ..parse import PluginRef, Scene, Transform, TypedList, VrsceneError, dump, load, loads
 from ..parse.values import first_key, key_at
 from ..parse.values import key_times as animated_key_times
+from ..schema import value as schema_value
 from ..vray.bitmap import COLOR_SPACE, SRGB
 from ..vray.mesh import (MESH_PARAMS, MapChannel, MeshError, TriMesh, mesh_sample, static_mesh_params,
                          unpack_edge_visibility)
+from .codes import HIDDEN_SKIPPED, SKIPPED_GEOMETRY, Notes
 from .merge import bake_transform
 from .mesh import MeshData
 
@@ -75,8 +77,8 @@ def _mesh_from_plugin(scene: Scene, plugin: Any, path: str, time: float | None =
         raise MeshError(err.message, err.path, err.line) from None
     units = scene.of_type("SettingsUnitsInfo")
     if units:
-        mesh.meters_per_unit = float(units[0].get("meters_scale") or 1.0)
-        up = units[0].get("scene_upDir", None)
+        mesh.meters_per_unit = float(schema_value(units[0], "meters_scale") or 1.0)
+        up = units[0].get("scene_upDir")
         if up is not None:
             mesh.up_axis = "Y" if abs(up[1]) > abs(up[2]) else "Z"
     mesh.validate()
@@ -94,7 +96,7 @@ def _geometry_users(scene: Scene) -> dict[str, Any]:
     """Mesh name -> the first Node that uses it."""
     users: dict[str, Any] = {}
     for n in scene.of_type("Node"):
-        geom = n.get("geometry", None)
+        geom = n.get("geometry")
         if isinstance(geom, PluginRef):
             users.setdefault(geom.name, n)
     return users
@@ -107,7 +109,7 @@ def _selected(scene: Scene, path: str, node: str | None) -> list[Any]:
         if target is None:
             raise MeshError(f"no plugin named '{node}' (expected a Node or a GeomStaticMesh)", path)
         if target.type == "Node":
-            geom = target.get("geometry", None)
+            geom = target.get("geometry")
             target = scene.get(geom.name) if isinstance(geom, PluginRef) else None
             if target is None:
                 raise MeshError(f"Node '{node}' has no geometry plugin", path)
@@ -121,25 +123,26 @@ def _selected(scene: Scene, path: str, node: str | None) -> list[Any]:
     return plugins
 
 
-def _scene_nodes(scene: Scene, path: str, notes: list[str] | None) -> list[tuple[Any, Any]]:
-    """(Node, GeomStaticMesh) for every visible Node with a GeomStaticMesh geometry."""
+def _scene_nodes(scene: Scene, path: str, notes: Notes | None) -> list[tuple[Any, Any]]:
+    """(Node, GeomStaticMesh) for every visible Node with a GeomStaticMesh geometry; the Nodes left
+    out are noted at the first one's place."""
     pairs, skipped, hidden = [], [], []
     for n in scene.of_type("Node"):
-        geom = n.get("geometry", None)
+        geom = n.get("geometry")
         target = scene.get(geom.name) if isinstance(geom, PluginRef) else None
         if target is None or target.type != "GeomStaticMesh":
-            skipped.append(f"{n.label} ({target.type if target is not None else 'no geometry'})")
+            skipped.append((n, f"{n.label} ({target.type if target is not None else 'no geometry'})"))
             continue
         if not first_key(n.get("visible", 1)):
-            hidden.append(n.label)
+            hidden.append((n, n.label))
             continue
         pairs.append((n, target))
     if notes is not None and skipped:
-        notes.append(f"whole scene: skipped {len(skipped)} Node(s) without a GeomStaticMesh: "
-                     + ", ".join(skipped[:5]) + (" ..." if len(skipped) > 5 else ""))
+        notes.add(SKIPPED_GEOMETRY, f"whole scene: skipped {len(skipped)} Node(s) without a GeomStaticMesh: "
+                  + ", ".join(t for _, t in skipped[:5]) + (" ..." if len(skipped) > 5 else ""), loc=skipped[0][0].loc)
     if notes is not None and hidden:
-        notes.append(f"whole scene: skipped {len(hidden)} invisible Node(s): " + ", ".join(hidden[:5])
-                     + (" ..." if len(hidden) > 5 else ""))
+        notes.add(HIDDEN_SKIPPED, f"whole scene: skipped {len(hidden)} invisible Node(s): "
+                  + ", ".join(t for _, t in hidden[:5]) + (" ..." if len(hidden) > 5 else ""), loc=hidden[0][0].loc)
     if not pairs:
         raise MeshError("no Node with a GeomStaticMesh in the scene", path)
     return pairs
@@ -147,7 +150,7 @@ def _scene_nodes(scene: Scene, path: str, notes: list[str] | None) -> list[tuple
 
 def _name_materials(mesh: MeshData, node: Any) -> None:
     """Name a Node's faces after its material plugin, so merging Nodes keeps materials apart."""
-    mtl = node.get("material", None)
+    mtl = node.get("material")
     label = mtl.name if isinstance(mtl, PluginRef) else "default"
     ids = mesh.material_ids
     distinct = np.unique(ids) if ids is not None and ids.size else np.zeros(1, np.int64)
@@ -159,7 +162,7 @@ def _name_materials(mesh: MeshData, node: Any) -> None:
 
 
 def _meshes_at(scene: Scene, path: str, time: float | None, *, node: str | None, apply_transform: bool,
-               whole_scene: bool, notes: list[str] | None) -> list[MeshData]:
+               whole_scene: bool, notes: Notes | None) -> list[MeshData]:
     """The meshes :func:`read_vrscene` returns, every parameter read at ``time``."""
     meshes = []
     if whole_scene:
@@ -167,7 +170,7 @@ def _meshes_at(scene: Scene, path: str, time: float | None, *, node: str | None,
             raise MeshError("choose either a --node or the whole scene", path)
         for n, plugin in _scene_nodes(scene, path, notes):
             mesh = _mesh_from_plugin(scene, plugin, path, time)
-            t = key_at(n.get("transform"), time)
+            t = key_at(schema_value(n, "transform"), time)
             if isinstance(t, Transform):
                 mesh.transform = t.to_4x4()
             _name_materials(mesh, n)
@@ -179,7 +182,7 @@ def _meshes_at(scene: Scene, path: str, time: float | None, *, node: str | None,
         mesh = _mesh_from_plugin(scene, p, path, time)
         user = users.get(p.label)
         if user is not None:
-            t = key_at(user.get("transform"), time)
+            t = key_at(schema_value(user, "transform"), time)
             if isinstance(t, Transform):
                 mesh.transform = t.to_4x4()
             if apply_transform:
@@ -189,7 +192,7 @@ def _meshes_at(scene: Scene, path: str, time: float | None, *, node: str | None,
 
 
 def read_vrscene(path: str, *, node: str | None = None, apply_transform: bool = False,
-                 whole_scene: bool = False, notes: list[str] | None = None) -> list[MeshData]:
+                 whole_scene: bool = False, notes: Notes | None = None) -> list[MeshData]:
     """Every GeomStaticMesh of a scene, or the one behind ``node`` (a Node or mesh name).
 
     With ``apply_transform`` each mesh used by a Node is baked into world space with that Node's
@@ -212,13 +215,13 @@ def key_times(scene: Scene, path: str, *, node: str | None = None, apply_transfo
         plugins = _selected(scene, path, node)
         users = _geometry_users(scene)
         nodes = [users[p.label] for p in plugins if p.label in users] if apply_transform else []
-    return animated_key_times([p.get(param, None) for p in plugins for param in MESH_PARAMS]
-                              + [n.get("transform", None) for n in nodes])
+    return animated_key_times([p.get(param) for p in plugins for param in MESH_PARAMS]
+                              + [n.get("transform") for n in nodes])
 
 
 def read_vrscene_frames(path: str, frames: tuple[float, float], *, node: str | None = None,
                         apply_transform: bool = False, whole_scene: bool = False,
-                        notes: list[str] | None = None) -> list[tuple[float, list[MeshData]]]:
+                        notes: Notes | None = None) -> list[tuple[float, list[MeshData]]]:
     """``-vrsceneFrames a-b``: ``[(time, meshes), ...]``, one entry per key time in ``[a, b]``
     (both ends included) of the selected meshes' animated parameters (module docstring). A
     selection with no key in the range is an error that lists the key times it has."""

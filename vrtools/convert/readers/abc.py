@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from ...vray.mesh import MapChannel, MeshError
+from ..codes import ASSUMED, DROPPED_FACES, HIDDEN_SKIPPED, SIMPLIFIED, SKIPPED_DATA, SKIPPED_GEOMETRY, Notes
 from ..merge import bake_transform, corner_faces, reverse_winding
 from ..mesh import MeshData, malformed_as_mesh_error
 from .abc_archive import FLOAT_PODS, INT_PODS, AbcObject, Archive, PropertyHeader
@@ -137,23 +138,14 @@ class _MeshNode:
 class _Scene:
     """The archive's meshes with their transforms and face sets, read at any time."""
 
-    def __init__(self, path: str | Path, notes: list[str] | None, fps: float | None = None) -> None:
+    def __init__(self, path: str | Path, notes: Notes | None, fps: float | None = None) -> None:
         self.archive = Archive(path)
         self.where = self.archive.where
-        self.notes = notes
+        self.notes = Notes(notes, path=self.where, log=log, once=True)   # once per archive, not per frame
         self.fps = fps              # frame rate for velocities when the file has none
-        self._noted: set[str] = set()
         self.meshes: list[_MeshNode] = []
         self._visited = 0
         self._walk(self.archive.top, [], frozenset())
-
-    def note(self, text: str) -> None:
-        if text in self._noted:
-            return
-        self._noted.add(text)
-        log.info("%s: %s", self.where, text)
-        if self.notes is not None:
-            self.notes.append(text)
 
     # hierarchy -------------------------------------------------------------------------------
 
@@ -169,10 +161,10 @@ class _Scene:
                 raise MeshError(f"more than {MAX_OBJECTS} objects (shared groups in a loop?)", self.where)
             props = self.archive.properties(child)
             if ".instanceSource" in props:
-                self.note(f"{child.path}: instance not expanded, skipped")
+                self.notes.add(SKIPPED_GEOMETRY, f"{child.path}: instance not expanded, skipped")
                 continue
             if self._hidden(child, props):
-                self.note(f"{child.path}: hidden (visible = 0), skipped")
+                self.notes.add(HIDDEN_SKIPPED, f"{child.path}: hidden (visible = 0), skipped")
                 continue
             schema = child.schema
             below = xforms
@@ -184,7 +176,7 @@ class _Scene:
                 pass                                      # read with its mesh
             elif schema:
                 kind = schema.replace("AbcGeom_", "").rsplit("_v", 1)[0]
-                self.note(f"{child.path}: {kind} objects are not read")
+                self.notes.add(SKIPPED_GEOMETRY, f"{child.path}: {kind} objects are not read")
             self._walk(child, below, ancestors)
 
     def _hidden(self, obj: AbcObject, props: dict[str, PropertyHeader]) -> bool:
@@ -233,8 +225,8 @@ class _Scene:
                 raise MeshError(f"{child.path}: the face set has no .faces integer array", self.where)
             node.face_sets.append((child, faces))
         if kind == "subd":
-            self.note(f"{obj.path}: subdivision surface read as its control cage (not subdivided; "
-                      f"creases and corners ignored, holes hidden)")
+            self.notes.add(SIMPLIFIED, f"{obj.path}: subdivision surface read as its control cage (not "
+                           f"subdivided; creases and corners ignored, holes hidden)")
         self.meshes.append(node)
 
     # time ------------------------------------------------------------------------------------
@@ -306,7 +298,7 @@ class _Scene:
         counts = self._array(geom[".faceCounts"], time, f"{path}: .faceCounts").reshape(-1).astype(np.int64)
         corners = self._array(geom[".faceIndices"], time, f"{path}: .faceIndices").reshape(-1).astype(np.int64)
         if pts.shape[0] == 0 or counts.shape[0] == 0:
-            self.note(f"{path}: no points or no faces at this time, skipped")
+            self.notes.add(SKIPPED_GEOMETRY, f"{path}: no points or no faces at this time, skipped")
             return None
         if int(counts.min()) < 0 or int(counts.sum()) != corners.shape[0]:
             raise MeshError(f"{path}: .faceCounts add up to {int(counts.sum())} corners, but .faceIndices "
@@ -331,7 +323,7 @@ class _Scene:
                     if got is not None:
                         channels.append(_uv_channel(name, *got, who, where))
                 else:
-                    self.note(f"{who}: arbitrary geometry parameter ignored")
+                    self.notes.add(SKIPPED_DATA, f"{who}: arbitrary geometry parameter ignored")
 
         normals = normal_corners = None
         nh = geom.get("N")
@@ -348,7 +340,8 @@ class _Scene:
         if vh is not None and vh.kind == "array" and vh.num_samples:
             vel = self._array(vh, time, f"{path}: .velocities")
             if vel.shape[0] != pts.shape[0] or vel.shape[1] != 3:
-                self.note(f"{path}: {vel.shape[0]} velocities for {pts.shape[0]} points, ignored")
+                self.notes.add(SKIPPED_DATA,
+                               f"{path}: {vel.shape[0]} velocities for {pts.shape[0]} points, ignored")
             else:
                 frame = self.archive.sampling(geom["P"], f"{path}: P").frame_time() \
                     if geom["P"].time_sampling != 0 else None
@@ -356,8 +349,8 @@ class _Scene:
                     frame = 1.0 / self.fps
                 elif frame is None:
                     frame = 1.0 / DEFAULT_FPS
-                    self.note(f"{path}: no frame rate in the file for .velocities: {DEFAULT_FPS:g} fps assumed "
-                              "(set --fps)")
+                    self.notes.add(ASSUMED, f"{path}: no frame rate in the file for .velocities: "
+                                   f"{DEFAULT_FPS:g} fps assumed (set --fps)")
                 velocities = (vel.astype(np.float64) * frame).astype(np.float32)
 
         material_ids, material_names = self._face_sets(node, time, n_faces)
@@ -373,7 +366,8 @@ class _Scene:
 
         keep_face = counts >= 3
         if not keep_face.all():
-            self.note(f"{path}: {int((~keep_face).sum())} faces with fewer than 3 corners dropped")
+            self.notes.add(DROPPED_FACES,
+                           f"{path}: {int((~keep_face).sum())} faces with fewer than 3 corners dropped")
             if not keep_face.any():
                 return None
             keep = keep_face[face_of]
@@ -409,7 +403,7 @@ class _Scene:
         if values.dtype.kind != "f":
             raise MeshError(f"{who}: expected float values, got {values.dtype}", self.where)
         if values.shape[0] == 0:
-            self.note(f"{who}: no values, ignored")
+            self.notes.add(SKIPPED_DATA, f"{who}: no values, ignored")
             return None
         raw_scope = h.meta.get("geoScope", "")           # on the array, or on the indexed compound
         scope = _SCOPES.get(raw_scope)
@@ -434,7 +428,8 @@ class _Scene:
             ids[faces] = len(names)
             names.append(fs.name)
         if overlap:
-            self.note(f"{node.obj.path}: face sets overlap; a face keeps the last set it is in")
+            self.notes.add(SIMPLIFIED,
+                           f"{node.obj.path}: face sets overlap; a face keeps the last set it is in")
         if (ids < 0).any():
             ids[ids < 0] = len(names)
             names.append("default")
@@ -500,7 +495,7 @@ def _check_finite(md: MeshData) -> None:
 
 @_guard
 def read_abc(path: str | Path, *, time: float | None = None, per_object: bool = False,
-             notes: list[str] | None = None) -> list[MeshData]:
+             notes: Notes | None = None) -> list[MeshData]:
     """The archive's meshes at ``time`` (seconds; None = every property's first sample), one
     MeshData per PolyMesh/SubD object named by its full path. World transforms are baked in,
     or kept in ``transform`` with local points when ``per_object``."""
@@ -512,7 +507,7 @@ def read_abc(path: str | Path, *, time: float | None = None, per_object: bool = 
 
 
 @_guard
-def read_abc_frames(path: str | Path, *, per_object: bool = False, notes: list[str] | None = None,
+def read_abc_frames(path: str | Path, *, per_object: bool = False, notes: Notes | None = None,
                     fps: float | None = None) -> list[tuple[float, list[MeshData]]]:
     """(time in seconds, meshes) for every distinct sample time of the animated points,
     topology, face sets and ancestor transforms, in time order; one entry (the first sample)

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ...vray.mesh import MapChannel, MeshError, read_input
+from ..codes import SIMPLIFIED, SKIPPED_GEOMETRY, Notes
 from ..mesh import MeshData, malformed_as_mesh_error
 from ..merge import bake_transform, merge_meshes
 
@@ -93,7 +94,7 @@ class GltfMaterial:
 
 
 @_structure_errors
-def read_gltf(path: str | Path, *, per_node: bool = False, notes: list[str] | None = None) -> list[MeshData]:
+def read_gltf(path: str | Path, *, per_node: bool = False, notes: Notes | None = None) -> list[MeshData]:
     """The triangle meshes of a .gltf/.glb file's default scene (``scene``, else scene 0, else
     every mesh untransformed).
 
@@ -101,7 +102,7 @@ def read_gltf(path: str | Path, *, per_node: bool = False, notes: list[str] | No
     by its inverse transpose, winding reversed under mirroring transforms). ``per_node=True``: one
     MeshData per mesh node, local positions, its world matrix in ``transform`` and its name (node
     name, else mesh name, else ``node_<i>``); nodes sharing a mesh share its arrays (don't mutate).
-    Skipped primitives and ignored features are appended to ``notes`` (and logged).
+    Skipped primitives and ignored features are added to ``notes`` (and logged).
     """
     doc = _Document.load(Path(path), notes)
     names = doc.material_names()
@@ -114,7 +115,7 @@ def read_gltf(path: str | Path, *, per_node: bool = False, notes: list[str] | No
         if mesh is None:
             continue
         if node_index is not None and "skin" in doc.nodes[node_index]:
-            doc.note(f"node {node_index} is skinned: the skin is ignored, the bind pose is read")
+            doc.notes.add(SIMPLIFIED, f"node {node_index} is skinned: the skin is ignored, the bind pose is read")
         out.append(replace(mesh, transform=world, name=label))
     if not out:
         raise MeshError("the scene has no triangle meshes", doc.where)
@@ -181,9 +182,10 @@ def read_gltf_image(path: str | Path, image: int) -> tuple[bytes, str | None]:
 class _Document:
     """A parsed glTF file: its JSON, its buffers (loaded on first use) and decoded accessors."""
 
-    def __init__(self, path: Path, doc: dict, glb_bin: memoryview | None, notes: list[str] | None) -> None:
-        self.path, self.json, self.glb_bin, self.notes = path, doc, glb_bin, notes
+    def __init__(self, path: Path, doc: dict, glb_bin: memoryview | None, notes: Notes | None) -> None:
+        self.path, self.json, self.glb_bin = path, doc, glb_bin
         self.where = str(path)
+        self.notes = Notes(notes, path=self.where, log=log)
         self.nodes = doc.get("nodes") or []
         self._buffers: dict[int, memoryview] = {}
         self._accessors: dict[int, np.ndarray] = {}
@@ -191,7 +193,7 @@ class _Document:
     # -- loading ---------------------------------------------------------------------------------
 
     @classmethod
-    def load(cls, path: Path, notes: list[str] | None) -> "_Document":
+    def load(cls, path: Path, notes: Notes | None) -> "_Document":
         where = str(path)
         data = read_input(path)
         glb_bin = None
@@ -221,19 +223,14 @@ class _Document:
                 raise self.compressed(ext)
         for ext in required:
             if ext != "KHR_mesh_quantization":     # quantised attributes are read as any accessor
-                self.note(f"required extension {ext} is not applied (material extensions are passed on "
-                          "as written in GltfMaterial.extensions)")
+                self.notes.add(SIMPLIFIED, f"required extension {ext} is not applied (material extensions "
+                               "are passed on as written in GltfMaterial.extensions)")
         return self
 
     def compressed(self, ext: str) -> MeshError:
         kind = "Draco" if ext == _DRACO else "meshopt"
         return MeshError(f"the file is {kind}-compressed ({ext}), which this reader does not decode; "
                          + _HOW_TO_DECOMPRESS, self.where)
-
-    def note(self, text: str) -> None:
-        log.info("%s: %s", self.where, text)
-        if self.notes is not None:
-            self.notes.append(text)
 
     def read_relative(self, uri: str, who: str) -> bytes:
         file = self.path.parent / urllib.parse.unquote(uri)
@@ -468,15 +465,15 @@ class _Document:
             raise self.compressed(_DRACO)
         mode = prim.get("mode", 4)
         if mode not in (4, 5, 6):
-            self.note(f"{where}: {_MODE_NAMES.get(mode, f'mode {mode}')} primitive skipped (only triangles "
-                      "become mesh faces)")
+            self.notes.add(SKIPPED_GEOMETRY, f"{where}: {_MODE_NAMES.get(mode, f'mode {mode}')} primitive "
+                           "skipped (only triangles become mesh faces)")
             return None
         attrs = prim.get("attributes") or {}
         if "POSITION" not in attrs:
-            self.note(f"{where}: no POSITION attribute, skipped")
+            self.notes.add(SKIPPED_GEOMETRY, f"{where}: no POSITION attribute, skipped")
             return None
         if prim.get("targets"):
-            self.note(f"{where}: morph targets ignored, the base shape is read")
+            self.notes.add(SIMPLIFIED, f"{where}: morph targets ignored, the base shape is read")
         positions = self.floats(attrs["POSITION"], f"{where} POSITION", ("VEC3",))
         n = positions.shape[0]
         if "indices" in prim:
@@ -485,7 +482,7 @@ class _Document:
             idx = np.arange(n, dtype=np.int64)
         tris = _triangles(idx, mode, where, self.where)
         if tris.shape[0] == 0:
-            self.note(f"{where}: no triangles, skipped")
+            self.notes.add(SKIPPED_GEOMETRY, f"{where}: no triangles, skipped")
             return None
         corners = tris.reshape(-1).astype(np.int32)
 

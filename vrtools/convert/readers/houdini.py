@@ -56,11 +56,13 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
+from ...diagnostics import Diagnostic
 from ...vray.mesh import MapChannel, MeshError, read_input
+from ..codes import DROPPED_FACES, PROCESSED, SKIPPED_DATA, SKIPPED_GEOMETRY, Notes
 from ..mesh import MeshData
 from .houdini_json import decode_binary_json, decode_text_json, unwrap
 
@@ -87,29 +89,22 @@ class HoudiniFile:
     format: str                                   # "json", "binary" or "classic" (+ ", gzip"/", blosc")
     fileversion: str | None = None
     info: dict = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)
+    notes: list[Diagnostic] = field(default_factory=list)
 
 
 def read_houdini(path: str | os.PathLike[str], *, fps: float = DEFAULT_FPS,
-                 notes: list[str] | None = None) -> MeshData:
+                 notes: Notes | None = None) -> MeshData:
     """The file's closed polygons as one MeshData (see the module docstring)."""
     return load_houdini(path, fps=fps, notes=notes).mesh
 
 
 def load_houdini(path: str | os.PathLike[str], *, fps: float = DEFAULT_FPS,
-                 notes: list[str] | None = None) -> HoudiniFile:
+                 notes: Notes | None = None) -> HoudiniFile:
     """The mesh, the format, the file's version and ``info`` block and notes about skipped data
-    (also appended to ``notes`` and logged)."""
+    (also added to ``notes`` and logged)."""
     where = str(path)
     data = read_input(path)
-    got: list[str] = []
-
-    def note(text: str) -> None:
-        log.info("%s: %s", where, text)
-        got.append(text)
-        if notes is not None:
-            notes.append(text)
-
+    got = Notes(notes, path=where, log=log)
     data, wrapper = unwrap(data, where)
     padded = wrapper == ", blosc"               # the last Blosc chunk may run past the document
     try:
@@ -123,8 +118,8 @@ def load_houdini(path: str | os.PathLike[str], *, fps: float = DEFAULT_FPS,
         if isinstance(exc, MeshError):
             raise
         raise MeshError(f"malformed geometry document: {type(exc).__name__}: {exc}", where) from None
-    mesh = _assemble(geo, where, fps, note)
-    return HoudiniFile(mesh, fmt + wrapper, geo.fileversion, geo.info, got)
+    mesh = _assemble(geo, where, fps, got)
+    return HoudiniFile(mesh, fmt + wrapper, geo.fileversion, geo.info, got.diagnostics)
 
 
 # --------------------------------------------------------------------------------------------
@@ -605,9 +600,9 @@ class _ClassicReader:
 # --------------------------------------------------------------------------------------------
 # MeshData
 
-def _assemble(geo: _Geometry, where: str, fps: float, note: Callable[[str], None]) -> MeshData:
+def _assemble(geo: _Geometry, where: str, fps: float, notes: Notes) -> MeshData:
     for kind, n in sorted(geo.skipped_prims.items()):
-        note(f"skipped {n} {kind} primitive(s): only closed polygons are read")
+        notes.add(SKIPPED_GEOMETRY, f"skipped {n} {kind} primitive(s): only closed polygons are read")
     if not geo.faces:
         raise MeshError("no closed polygons in the file", where)
     first = np.concatenate([np.full(s.shape[0], f, np.int64) + np.arange(s.shape[0]) for f, s, _ in geo.faces])
@@ -615,7 +610,7 @@ def _assemble(geo: _Geometry, where: str, fps: float, note: Callable[[str], None
     verts = np.concatenate([v for _, _, v in geo.faces])
     small = sizes < 3
     if small.any():
-        note(f"dropped {int(small.sum())} polygon(s) with fewer than 3 vertices")
+        notes.add(DROPPED_FACES, f"dropped {int(small.sum())} polygon(s) with fewer than 3 vertices")
         keep = np.repeat(~small, sizes)
         first, verts, sizes = first[~small], verts[keep], sizes[~small]
         if not sizes.size:
@@ -677,13 +672,13 @@ def _assemble(geo: _Geometry, where: str, fps: float, note: Callable[[str], None
     v = numeric("point", "v", 3)
     if v is not None:
         velocities = (v[:, :3] / float(fps)).astype(np.float32)
-        note(f"velocities: point 'v' (units per second) divided by {fps:g} fps")
+        notes.add(PROCESSED, f"velocities: point 'v' (units per second) divided by {fps:g} fps")
 
     material_ids, material_names = _materials(attrs, used, first, where)
 
     rest = sorted({f"{o} {n}" for (o, n) in attrs if (o, n) not in used})
     if rest:
-        note(f"skipped attributes: {', '.join(rest)}")
+        notes.add(SKIPPED_DATA, f"skipped attributes: {', '.join(rest)}")
     mesh = MeshData(positions=positions, face_sizes=sizes.astype(np.int32), corners=corners.astype(np.int32),
                     normals=normals, normal_corners=normal_corners, channels=channels,
                     material_ids=material_ids, material_names=material_names, velocities=velocities,

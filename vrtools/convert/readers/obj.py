@@ -63,7 +63,9 @@ from typing import Any
 
 import numpy as np
 
+from ...diagnostics import Diagnostic
 from ...vray.mesh import MapChannel, MeshError, read_input
+from ..codes import FILLED_IN, MATERIAL_LIBRARY, SKIPPED_DATA, SKIPPED_GEOMETRY, UNUSED_DATA, Notes, file_loc
 from ..mesh import MeshData
 
 __all__ = ["CHUNK_BYTES", "MaterialInfo", "ObjFile", "load_obj", "read_mtl", "read_obj", "read_obj_materials"]
@@ -121,7 +123,7 @@ class ObjFile:
     mtllibs: list[str]               # .mtl paths named by ``mtllib`` (resolved), found or not
     materials: list[MaterialInfo]    # from those .mtl files, in file order
     face_lines: np.ndarray           # (F,) int64: the file line of each face, for messages
-    notes: list[str] = field(default_factory=list)
+    notes: list[Diagnostic] = field(default_factory=list)
 
     def material(self, name: str) -> MaterialInfo | None:
         """The last-defined .mtl material called ``name`` (as renderers resolve duplicates)."""
@@ -132,16 +134,16 @@ class ObjFile:
         return found
 
 
-def read_obj(path: str | os.PathLike[str], *, notes: list[str] | None = None, chunk_bytes: int | None = None,
+def read_obj(path: str | os.PathLike[str], *, notes: Notes | None = None, chunk_bytes: int | None = None,
              progress: Callable[[int, int], None] | None = None) -> MeshData:
     """The OBJ file as one polygon MeshData (see the module docstring for what is kept)."""
     return load_obj(path, notes=notes, chunk_bytes=chunk_bytes, progress=progress).mesh
 
 
-def load_obj(path: str | os.PathLike[str], *, notes: list[str] | None = None, chunk_bytes: int | None = None,
+def load_obj(path: str | os.PathLike[str], *, notes: Notes | None = None, chunk_bytes: int | None = None,
              progress: Callable[[int, int], None] | None = None) -> ObjFile:
     """Read an OBJ file: the mesh, its per-face objects and groups, and its .mtl materials. Notes
-    about skipped or filled-in data are appended to ``notes`` (and logged).
+    about skipped or filled-in data are added to ``notes`` (and logged).
 
     The text is parsed ``chunk_bytes`` at a time (whole logical lines; default
     :data:`CHUNK_BYTES`); the result does not depend on it. ``progress(bytes_read, file_size)`` is
@@ -211,11 +213,10 @@ class _Statements:
 class _Reader:
     """The whole file: splits it into pieces, keeps what each piece gives, assembles the mesh."""
 
-    def __init__(self, path: str, notes: list[str] | None, chunk_bytes: int,
+    def __init__(self, path: str, notes: Notes | None, chunk_bytes: int,
                  progress: Callable[[int, int], None] | None) -> None:
         self.path = path
-        self.notes: list[str] = []
-        self.caller_notes = notes
+        self.notes = Notes(notes, path=path, log=log)
         self.chunk_bytes = max(1, int(chunk_bytes))
         self.progress = progress
         self.cr_mode = False                                   # old-Mac file: CR ends lines
@@ -231,12 +232,6 @@ class _Reader:
         self.chunk_vertices: list[int] = []                   # per chunk: v lines, faces, corners
         self.chunk_faces: list[int] = []
         self.chunk_corners: list[int] = []
-
-    def note(self, text: str) -> None:
-        log.info("%s: %s", self.path, text)
-        self.notes.append(text)
-        if self.caller_notes is not None:
-            self.caller_notes.append(text)
 
     # ---- the pieces ------------------------------------------------------------------------
 
@@ -383,7 +378,7 @@ class _Reader:
         positions = np.zeros((0, 3), np.float32) if positions is None else positions
         colors = self._cat("col", self.chunk_vertices, 1.0, 3)
         if colors is not None and self.no_colour:
-            self.note(f"{self.no_colour} of {len(colors)} vertices have no colour: given white")
+            self.notes.add(FILLED_IN, f"{self.no_colour} of {len(colors)} vertices have no colour: given white")
         uvs, normals = self._cat("uv"), self._cat("vn")
         self._skipped_notes()
 
@@ -394,11 +389,11 @@ class _Reader:
             if miss.any():
                 t[miss] = len(uvs)
                 uvs = np.vstack([uvs, np.zeros((1, 3), np.float32)])
-                self.note(f"{int(miss.sum())} of {len(t)} face corners have no texture coordinate: "
-                          "given UV (0, 0)")
+                self.notes.add(FILLED_IN, f"{int(miss.sum())} of {len(t)} face corners have no texture "
+                               "coordinate: given UV (0, 0)")
             channels.append(MapChannel("uv", uvs, t, "uv"))
         elif uvs is not None:
-            self.note(f"{len(uvs)} texture coordinates are not used by any face: no UV channel")
+            self.notes.add(UNUSED_DATA, f"{len(uvs)} texture coordinates are not used by any face: no UV channel")
         if colors is not None:
             channels.append(MapChannel("color", colors, v.copy(), "color"))
         normal_corners = None
@@ -413,11 +408,11 @@ class _Reader:
                 slot[faces] = len(normals) + np.arange(len(faces))
                 n[miss] = slot[face_of[miss]]
                 normals = np.vstack([normals, flat])
-                self.note(f"{int(miss.sum())} of {len(n)} face corners have no normal: given their "
-                          f"face's flat normal ({len(faces)} faces)")
+                self.notes.add(FILLED_IN, f"{int(miss.sum())} of {len(n)} face corners have no normal: given "
+                               f"their face's flat normal ({len(faces)} faces)")
             normal_corners = n
         elif normals is not None:
-            self.note(f"{len(normals)} normals are not used by any face: no normals")
+            self.notes.add(UNUSED_DATA, f"{len(normals)} normals are not used by any face: no normals")
             normals = None
 
         material_ids, material_names = None, []
@@ -445,7 +440,7 @@ class _Reader:
 
         object_names, object_ids = grouping(b"o")
         group_names, group_ids = grouping(b"g")
-        mtllibs, materials = _read_libraries(Path(self.path).parent, self.mtllib, self.note)
+        mtllibs, materials = _read_libraries(Path(self.path).parent, self.mtllib, self.notes)
         name = object_names[0] if object_names else group_names[0] if group_names else Path(self.path).stem
         mesh = MeshData(positions=positions, face_sizes=sizes, corners=v, normals=normals,
                         normal_corners=normal_corners, channels=channels, material_ids=material_ids,
@@ -453,7 +448,7 @@ class _Reader:
                         source=self.path)
         mesh.validate()
         return ObjFile(mesh, object_names, object_ids, group_names, group_ids, mtllibs, materials,
-                       face_lines, list(self.notes))
+                       face_lines, list(self.notes.diagnostics))
 
     def _names(self, key: bytes, first: bytes | None = None) -> tuple[list[str], np.ndarray]:
         """The distinct stripped values of the ``key`` statements (first appearance order) and each
@@ -468,11 +463,13 @@ class _Reader:
         freeform = sorted(k.decode("latin-1") for k in self.skipped if k in _FREEFORM)
         unknown = sorted(k.decode("latin-1") for k in self.skipped if k not in _FREEFORM)
         if freeform:
-            self.note(f"skipped {', '.join(freeform)} statements (points, lines and free-form "
-                      "geometry are not read)")
+            first = min(self.skipped[k.encode("latin-1")] for k in freeform)
+            self.notes.add(SKIPPED_GEOMETRY, f"skipped {', '.join(freeform)} statements (points, lines and "
+                           "free-form geometry are not read)", first)
         if unknown:
             first = min(self.skipped[k.encode("latin-1")] for k in unknown)
-            self.note(f"skipped unknown statements {', '.join(unknown)} (first on line {first})")
+            self.notes.add(SKIPPED_DATA, f"skipped unknown statements {', '.join(unknown)} (first on line {first})",
+                           first)
 
 
 class _Chunk:
@@ -1057,25 +1054,21 @@ def _newell(positions: np.ndarray, corners: np.ndarray, sizes: np.ndarray, faces
 _MTLLIB = re.compile(rb"^[ \t]*mtllib[ \t]+([^\r\n#]*)", re.MULTILINE)
 
 
-def read_obj_materials(path: str | os.PathLike[str], *, notes: list[str] | None = None) -> list[MaterialInfo]:
+def read_obj_materials(path: str | os.PathLike[str], *, notes: Notes | None = None) -> list[MaterialInfo]:
     """The .mtl materials an OBJ file names with ``mtllib``, without reading its geometry (one
     regex scan of the file); the same list as ``load_obj(path).materials``."""
     where = str(path)
     data = read_input(path)
-
-    def note(text: str) -> None:
-        log.info("%s: %s", where, text)
-        if notes is not None:
-            notes.append(text)
-
     entries = [(m.group(1).decode("utf-8", "replace").strip(), data.count(b"\n", 0, m.start()) + 1)
                for m in _MTLLIB.finditer(data)]
-    return _read_libraries(Path(path).parent, entries, note)[1]
+    return _read_libraries(Path(path).parent, entries, Notes(notes, path=where, log=log))[1]
 
 
-def _read_libraries(folder: Path, entries: list[tuple[str, int]], note) -> tuple[list[str], list[MaterialInfo]]:
+def _read_libraries(folder: Path, entries: list[tuple[str, int]],
+                    notes: Notes) -> tuple[list[str], list[MaterialInfo]]:
     """The files of ``mtllib`` values (each with its line) and their materials. A value is one
-    file name if such a file exists (names with spaces), else a list of names."""
+    file name if such a file exists (names with spaces), else a list of names. A missing library
+    is noted at its ``mtllib`` line, an unreadable one where its error is."""
     libs: list[str] = []
     materials: list[MaterialInfo] = []
     for value, line in entries:
@@ -1087,12 +1080,13 @@ def _read_libraries(folder: Path, entries: list[tuple[str, int]], note) -> tuple
             file = folder / name.replace("\\", os.sep)
             libs.append(str(file))
             if not file.is_file():
-                note(f"material library '{name}' (line {line}) not found: materials have names only")
+                notes.add(MATERIAL_LIBRARY, f"material library '{name}' (line {line}) not found: materials have "
+                          "names only", line)
                 continue
             try:
                 materials.extend(read_mtl(file))
             except MeshError as exc:
-                note(f"material library ignored: {exc}")
+                notes.add(MATERIAL_LIBRARY, f"material library ignored: {exc}", loc=file_loc(exc.path, exc.line))
     return libs, materials
 
 _MAP_OPTIONS = {"-blendu": 1, "-blendv": 1, "-bm": 1, "-boost": 1, "-cc": 1, "-clamp": 1,

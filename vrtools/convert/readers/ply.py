@@ -29,11 +29,12 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
+from ...diagnostics import Diagnostic
 from ...vray.mesh import MapChannel, MeshError, read_input
+from ..codes import ASSUMED, SKIPPED_DATA, Notes
 from ..mesh import MeshData
 from .obj import byte_positions, first_unparsable, parse_numbers, token_starts
 
@@ -109,10 +110,10 @@ class PlyHeader:
 class PlyFile:
     mesh: MeshData
     header: PlyHeader
-    notes: list[str] = field(default_factory=list)
+    notes: list[Diagnostic] = field(default_factory=list)
 
 
-def read_ply(path: str | os.PathLike[str], *, notes: list[str] | None = None) -> MeshData:
+def read_ply(path: str | os.PathLike[str], *, notes: Notes | None = None) -> MeshData:
     """The PLY file's faces as one polygon MeshData (see the module docstring)."""
     return load_ply(path, notes=notes).mesh
 
@@ -128,26 +129,21 @@ def read_ply_header(path: str | os.PathLike[str]) -> PlyHeader:
     return _parse_header(head, where)
 
 
-def load_ply(path: str | os.PathLike[str], *, notes: list[str] | None = None) -> PlyFile:
-    """The mesh, the header and notes about skipped data (also appended to ``notes`` and logged)."""
+def load_ply(path: str | os.PathLike[str], *, notes: Notes | None = None) -> PlyFile:
+    """The mesh, the header and notes about skipped data (also added to ``notes`` and logged);
+    a note about an element or a property points at its header line."""
     where = str(path)
     data = read_input(path)
     header = _parse_header(data[:_MAX_HEADER], where)
-    got: list[str] = []
-
-    def note(text: str) -> None:
-        log.info("%s: %s", where, text)
-        got.append(text)
-        if notes is not None:
-            notes.append(text)
+    got = Notes(notes, path=where, log=log)
 
     wanted = {"vertex", "face"}
     if header.format == "ascii":
         elements = _AsciiBody(data, header, where).read(wanted)
     else:
         elements = _BinaryBody(data, header, where).read(wanted)
-    mesh = _assemble(header, elements, where, note)
-    return PlyFile(mesh, header, got)
+    mesh = _assemble(header, elements, where, got)
+    return PlyFile(mesh, header, got.diagnostics)
 
 
 # --------------------------------------------------------------------------------------------
@@ -590,8 +586,7 @@ class _AsciiBody:
 # --------------------------------------------------------------------------------------------
 # mesh
 
-def _assemble(header: PlyHeader, elements: dict[str, Values], where: str,
-              note: Callable[[str], None]) -> MeshData:
+def _assemble(header: PlyHeader, elements: dict[str, Values], where: str, notes: Notes) -> MeshData:
     vel, fel = header.element("vertex"), header.element("face")
     if vel is None:
         raise MeshError("no 'vertex' element in the header", where)
@@ -613,9 +608,9 @@ def _assemble(header: PlyHeader, elements: dict[str, Values], where: str,
     if fel is None or fel.count == 0:
         raise MeshError("no faces ('face' element): only polygon meshes are read", where)
     face = elements["face"]
-    skipped = [e.name for e in header.elements if e.name not in ("vertex", "face")]
+    skipped = [e for e in header.elements if e.name not in ("vertex", "face")]
     if skipped:
-        note(f"skipped elements: {', '.join(skipped)}")
+        notes.add(SKIPPED_DATA, f"skipped elements: {', '.join(e.name for e in skipped)}", skipped[0].line)
 
     list_prop = next((fel.property(n) for n in _FACE_LISTS if fel.property(n) is not None), None)
     if list_prop is None:
@@ -623,7 +618,7 @@ def _assemble(header: PlyHeader, elements: dict[str, Values], where: str,
         if len(int_lists) != 1:
             raise MeshError("the face element has no vertex_indices (or vertex_index) list", where, fel.line)
         list_prop = int_lists[0]
-        note(f"face list '{list_prop.name}' read as the vertex indices")
+        notes.add(ASSUMED, f"face list '{list_prop.name}' read as the vertex indices", list_prop.line)
     if not list_prop.is_list:
         raise MeshError(f"face property '{list_prop.name}' must be a list", where, list_prop.line)
     flat, sizes = face[list_prop.name]  # type: ignore[misc]
@@ -675,9 +670,9 @@ def _assemble(header: PlyHeader, elements: dict[str, Values], where: str,
     used.update(("alpha", "diffuse_alpha", "a"))
     used.add(list_prop.name)
     for el in (vel, fel):
-        rest = [p.name for p in el.properties if p.name not in used]
+        rest = [p for p in el.properties if p.name not in used]
         if rest:
-            note(f"skipped {el.name} properties: {', '.join(rest)}")
+            notes.add(SKIPPED_DATA, f"skipped {el.name} properties: {', '.join(p.name for p in rest)}", rest[0].line)
     mesh = MeshData(positions=positions, face_sizes=face_sizes, corners=corners, normals=normals,
                     normal_corners=normal_corners, channels=channels, name=Path(where).stem,
                     source=where)

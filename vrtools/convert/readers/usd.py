@@ -33,6 +33,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from ...vray.mesh import MapChannel, MeshError
+from ..codes import DROPPED_FACES, HIDDEN_SKIPPED, SKIPPED_DATA, SKIPPED_GEOMETRY, Notes
 from ..mesh import MeshData
 from ..merge import bake_transform, reverse_winding
 from .topology import CornerTopology, check_range
@@ -42,28 +43,28 @@ log = logging.getLogger(__name__)
 RENDER_PURPOSES = ("default", "render")
 
 
-def read_usd(path: str | Path, *, time: float | None = None, notes: list[str] | None = None,
+def read_usd(path: str | Path, *, time: float | None = None, notes: Notes | None = None,
              purposes: Iterable[str] = RENDER_PURPOSES) -> list[MeshData]:
     """The stage's meshes at ``time`` (a time code; None = each attribute's earliest sample, or its
     default value when it has none), world transforms baked in."""
     pxr = _import_pxr(path)
     stage = _open(pxr, path)
     tc = pxr.Usd.TimeCode.EarliestTime() if time is None else pxr.Usd.TimeCode(float(time))
-    ctx = _Context(pxr, stage, str(path), notes, tuple(purposes))
+    ctx = _Context(pxr, stage, str(path), Notes(notes, path=str(path), log=log, once=True), tuple(purposes))
     meshes = ctx.read(tc)
     if not meshes:
         raise MeshError("the stage has no visible meshes", str(path))
     return meshes
 
 
-def read_usd_frames(path: str | Path, *, notes: list[str] | None = None,
+def read_usd_frames(path: str | Path, *, notes: Notes | None = None,
                     purposes: Iterable[str] = RENDER_PURPOSES) -> list[tuple[float, list[MeshData]]]:
     """(time code, meshes) for every authored time sample of the meshes' points (and of the
     transforms above them), in time order; one entry at the stage's start time when nothing is
     animated. Each frame is read on its own, so topology may change between frames."""
     pxr = _import_pxr(path)
     stage = _open(pxr, path)
-    ctx = _Context(pxr, stage, str(path), notes, tuple(purposes))
+    ctx = _Context(pxr, stage, str(path), Notes(notes, path=str(path), log=log, once=True), tuple(purposes))
     times: set[float] = set()
     for prim in ctx.mesh_prims():
         times.update(pxr.UsdGeom.Mesh(prim).GetPointsAttr().GetTimeSamples())
@@ -115,24 +116,16 @@ def _open(pxr: _Pxr, path: str | Path) -> Any:
 
 @dataclass
 class _Context:
-    """One opened stage: unit settings, note sink and a stage-wide material naming table."""
+    """One opened stage: unit settings, its notes (each once per stage, not once per frame) and a
+    stage-wide material naming table."""
 
     pxr: _Pxr
     stage: Any
     where: str
-    notes: list[str] | None
+    notes: Notes
     purposes: tuple[str, ...]
     material_names: dict[str, str] = field(default_factory=dict)   # material prim path -> name
     _taken: set[str] = field(default_factory=set)
-    _noted: set[str] = field(default_factory=set)
-
-    def note(self, text: str) -> None:
-        if text in self._noted:          # once per stage, not once per frame
-            return
-        self._noted.add(text)
-        log.info("%s: %s", self.where, text)
-        if self.notes is not None:
-            self.notes.append(text)
 
     def mesh_prims(self) -> list[Any]:
         """Active, defined, non-abstract Mesh prims (instance proxies included), minus point
@@ -142,7 +135,8 @@ class _Context:
         it = iter(Usd.PrimRange.Stage(self.stage, Usd.TraverseInstanceProxies(Usd.PrimDefaultPredicate)))
         for prim in it:
             if prim.IsA(UsdGeom.PointInstancer):
-                self.note(f"{prim.GetPath()}: point instancer not expanded; its prototypes are skipped")
+                self.notes.add(SKIPPED_GEOMETRY,
+                               f"{prim.GetPath()}: point instancer not expanded; its prototypes are skipped")
                 it.PruneChildren()
                 continue
             if prim.IsA(UsdGeom.Mesh):
@@ -175,7 +169,7 @@ class _Context:
                 continue
             purpose = str(img.ComputePurpose())
             if purpose not in self.purposes:
-                self.note(f"{prim.GetPath()}: purpose '{purpose}' skipped")
+                self.notes.add(HIDDEN_SKIPPED, f"{prim.GetPath()}: purpose '{purpose}' skipped")
                 continue
             md = self.mesh(prim, tc, fps)
             if md is None:
@@ -196,7 +190,7 @@ class _Context:
         counts = _array(mesh.GetFaceVertexCountsAttr().Get(tc), np.int64)
         indices = _array(mesh.GetFaceVertexIndicesAttr().Get(tc), np.int64)
         if points is None or points.size == 0 or counts is None or counts.size == 0:
-            self.note(f"{path}: no points or no faces, skipped")
+            self.notes.add(SKIPPED_GEOMETRY, f"{path}: no points or no faces, skipped")
             return None
         points = points.reshape(-1, 3)
         if indices is None:
@@ -225,7 +219,8 @@ class _Context:
                 continue
             values, corner_idx = got
             if values.ndim != 2 or values.shape[1] not in (2, 3):
-                self.note(f"{path}: primvar {name} has {values.shape[1:]} components per value, skipped")
+                self.notes.add(SKIPPED_DATA,
+                               f"{path}: primvar {name} has {values.shape[1:]} components per value, skipped")
                 continue
             uvw = np.zeros((values.shape[0], 3), dtype=np.float32)
             uvw[:, :values.shape[1]] = values
@@ -259,7 +254,8 @@ class _Context:
             if vel is not None and vel.size:
                 vel = vel.reshape(-1, 3)
                 if vel.shape[0] != n_points:
-                    self.note(f"{path}: {vel.shape[0]} velocities for {n_points} points, ignored")
+                    self.notes.add(SKIPPED_DATA,
+                                   f"{path}: {vel.shape[0]} velocities for {n_points} points, ignored")
                 else:
                     velocities = (vel / np.float32(fps)).astype(np.float32)
 
@@ -275,7 +271,8 @@ class _Context:
         # Drop faces USD renders as nothing (fewer than 3 corners).
         keep_face = counts >= 3
         if not keep_face.all():
-            self.note(f"{path}: {int((~keep_face).sum())} faces with fewer than 3 corners dropped")
+            self.notes.add(DROPPED_FACES,
+                           f"{path}: {int((~keep_face).sum())} faces with fewer than 3 corners dropped")
             if not keep_face.any():
                 return None
             keep = keep_face[face_of]
@@ -308,7 +305,8 @@ class _Context:
         if values.ndim == 1:
             values = values[:, None]
         if pv.GetElementSize() != 1:
-            self.note(f"{who}: elementSize {pv.GetElementSize()} not supported, skipped")
+            self.notes.add(SKIPPED_DATA,
+                           f"{who}: elementSize {pv.GetElementSize()} not supported, skipped")
             return None
         idx = _array(pv.GetIndices(tc), np.int64) if pv.IsIndexed() else None
         return values, _primvar_corners(topo, values.shape[0], str(pv.GetInterpolation()), idx, who, self.where)
