@@ -187,17 +187,6 @@ def test_checking_decodes_no_payload() -> None:
     assert not any(e.param.is_decoded for p in scene.plugins for e in p.entries())
 
 
-def test_plugin_get_falls_back_to_the_schema_default() -> None:
-    scene = vrtools.loads("RenderView v {\n  orthographic=1;\n}\nFoo f {\n}\n")
-    view = scene["v"]
-    assert view.get("fov") == pytest.approx(0.7853982)
-    assert view.get("orthographic") == 1
-    assert view.get("fov", 2.0) == 2.0
-    assert scene["f"].get("anything") is None
-    with pytest.raises(KeyError):
-        view["fov"]
-
-
 @needs_corpus
 def test_no_schema_error_on_any_real_export(capsys: pytest.CaptureFixture[str]) -> None:
     """V-Ray wrote and rendered every corpus file: whatever the checker says of them is not an error."""

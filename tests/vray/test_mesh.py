@@ -125,7 +125,7 @@ def test_render_convert_and_lint_see_the_same_mesh(tmp_path) -> None:
     from vrtools.convert.vrscene_io import read_vrscene
     from vrtools.lint import LintConfig, lint_file
     from vrtools.render.geometry import mesh_of
-    from vrtools.render.params import Warnings
+    from vrtools.render.codes import Warnings
     from vrtools.vray.mesh import MeshError
     geometry_rules = LintConfig(select=["VR501", "VR502", "VR503", "VR504", "VR505"])
     path = tmp_path / "m.vrscene"
@@ -134,7 +134,7 @@ def test_render_convert_and_lint_see_the_same_mesh(tmp_path) -> None:
     w = Warnings()
     rendered = mesh_of(scene, scene["m"], w, str(tmp_path))
     converted = read_vrscene(str(path))[0]
-    assert not w.items and not lint_file(str(path), geometry_rules).diagnostics
+    assert not w.messages and not lint_file(str(path), geometry_rules).diagnostics
     np.testing.assert_array_equal(rendered[0], converted.positions)
     np.testing.assert_array_equal(rendered[1].reshape(-1), converted.corners)
     np.testing.assert_array_equal(rendered[4], converted.material_ids)
@@ -149,7 +149,7 @@ def test_render_convert_and_lint_see_the_same_mesh(tmp_path) -> None:
     scene = vrtools.load(path)
     rendered = mesh_of(scene, scene["m"], w, str(tmp_path))
     assert sorted(rendered.channels) == [1]
-    assert w.items == ["GeomStaticMesh m: map channel 3 cannot be read; it is ignored"]
+    assert w.messages == ["GeomStaticMesh m: map channel 3 cannot be read; it is ignored"]
     with pytest.raises(MeshError, match="map channel 'map3' indices: 5 values for 6 corners"):
         read_vrscene(str(path))
     assert [d.code for d in lint_file(str(path), geometry_rules).diagnostics] == ["VR503"]
@@ -160,7 +160,7 @@ def test_a_value_of_the_wrong_kind_is_named_not_coerced(tmp_path) -> None:
     the sample names it, convert refuses the mesh naming it, render warns and leaves it out."""
     from vrtools.convert.vrscene_io import read_vrscene
     from vrtools.render.geometry import mesh_of
-    from vrtools.render.params import Warnings
+    from vrtools.render.codes import Warnings
     from vrtools.vray.mesh import MeshError
     text = MESH.replace("face_mtlIDs=ListInt(4, 7);", "face_mtlIDs=ListFloat(4, 7);")
     m = mesh_sample(_plugin(text))
@@ -171,4 +171,4 @@ def test_a_value_of_the_wrong_kind_is_named_not_coerced(tmp_path) -> None:
         read_vrscene(str(path))
     scene, w = vrtools.load(path), Warnings()
     assert mesh_of(scene, scene["m"], w, str(tmp_path))[4] is None
-    assert w.items == ["GeomStaticMesh m: 'face_mtlIDs' is not an int list; it is ignored"]
+    assert w.messages == ["GeomStaticMesh m: 'face_mtlIDs' is not an int list; it is ignored"]

@@ -9,11 +9,10 @@ from typing import Any
 from ..diagnostics import Diagnostic, Severity, SourceLoc
 from ..parse.scene import Plugin, Scene
 from ..schema import spec as schema_spec
+from ..schema import value as schema_value
 from ..schema.checker import SchemaPass, check_pass
 from ..schema.spec import PluginSpec
 from .rule import Finding, Fix
-
-_UNSET = object()
 
 
 class LintContext:
@@ -64,7 +63,7 @@ class LintContext:
 
     def value(self, plugin: Plugin, param: str) -> Any:
         """The value in the file, else the schema default (None when neither is known)."""
-        return plugin.get(param)
+        return schema_value(plugin, param)
 
     def stored(self, plugin: Plugin, param: str, default: Any = None) -> Any:
         """The value written in the file, or ``default`` when the file leaves it out."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import warnings
 from typing import Any
 
@@ -31,13 +32,58 @@ def _readonly(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
-class Decoder:
-    """Decodes nodes of one document; ``max_payload_bytes`` bounds every inflate."""
+class DecodeBudget:
+    """The bytes a whole load may inflate its payloads to, shared by the decoders of all its files.
 
-    def __init__(self, doc: Document, max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES) -> None:
+    A compressed payload may declare gigabytes in a few kilobytes (a zip bomb); the per-payload cap
+    alone lets three of them exhaust memory, since decoded values are cached. The budget is
+    checked against each payload's declared size before inflating anything."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit = limit
+        self.spent = 0
+
+    @property
+    def remaining(self) -> int:
+        return max(0, self.limit - self.spent)
+
+
+#: Environment variable overriding the default decode budget, in bytes.
+BUDGET_ENV = "VRTOOL_MAX_DECODED_BYTES"
+#: The default budget: this many times the scene's text size, at least MIN and at most half the
+#: machine's memory (real payloads inflate 1-10x; only a crafted stream reaches 64x).
+BUDGET_FACTOR, MIN_BUDGET = 64, 1 << 30
+
+
+def physical_memory() -> int:
+    """The machine's memory in bytes (8 GiB where it cannot be asked)."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return 8 << 30
+
+
+def default_budget(text_bytes: int) -> int:
+    """The decode budget of a load whose files hold ``text_bytes`` characters (see BUDGET_ENV)."""
+    configured = os.environ.get(BUDGET_ENV, "").strip()
+    if configured:
+        try:
+            return max(0, int(configured))
+        except ValueError:
+            raise ValueError(f"{BUDGET_ENV}={configured!r}: expected a whole number of bytes") from None
+    return max(MIN_BUDGET, min(BUDGET_FACTOR * text_bytes, physical_memory() // 2))
+
+
+class Decoder:
+    """Decodes nodes of one document; ``max_payload_bytes`` bounds every inflate, and ``budget``
+    (shared by a load's files) the total."""
+
+    def __init__(self, doc: Document, max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES,
+                 budget: DecodeBudget | None = None) -> None:
         self.doc = doc
         self.text = doc.text
         self.max_payload_bytes = max_payload_bytes
+        self.budget = budget
 
     def fail(self, message: str, offset: int) -> VrsceneError:
         err = self.doc.error(message, offset)
@@ -121,12 +167,24 @@ class Decoder:
     def hex_list(self, node: VCall) -> np.ndarray:
         dtype, width = HEX_LAYOUT[node.name]
         payload = payload_text(self.text, node)
+        budget = self.budget
+        if budget is not None:
+            try:
+                need = codecs.raw_byte_count(payload)
+            except codecs.CodecError:
+                need = 0                     # malformed: decode_payload below says how
+            if need > budget.remaining:
+                raise self.fail(f"{node.name} payload declares {need} bytes, more than the {budget.remaining} "
+                                f"left of this scene's decode budget ({budget.limit} bytes in all; raise it with "
+                                f"{BUDGET_ENV} or load(max_decoded_bytes=...))", node.start)
         try:
             raw = codecs.decode_payload(payload, max_bytes=self.max_payload_bytes)
         except codecs.CodecError as exc:
             first = node.args[0]
             at = first.start + 1 + (exc.offset or 0) if len(node.args) == 1 else first.start
             raise self.fail(f"bad {node.name} payload: {exc}", at) from None
+        if budget is not None:
+            budget.spent += len(raw)
         item = 4 * width
         if len(raw) % item:
             raise self.fail(f"{node.name} payload holds {len(raw)} bytes, not a multiple of {item}", node.start)

@@ -21,10 +21,10 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .. import _fsutil
+from .._fsutil import WriteError, write_files
 from ..diagnostics import SourceLoc
 from . import codecs
-from .decode import Decoder, element_count, references
+from .decode import DecodeBudget, Decoder, default_budget, element_count, references
 from .errors import VrsceneError
 from .names import PluginBase, check_include_path, check_reference_name, check_type_name
 from .parser import parse_document
@@ -33,18 +33,6 @@ from .values import Interpolated
 from .writer import emit_document, format_param, param_text, source_include_path
 
 _MISSING = object()
-_SCHEMA_DEFAULT = object()
-DefaultProvider = Callable[[str, str], Any]
-_default_provider: DefaultProvider | None = None
-
-
-def set_default_provider(provider: DefaultProvider | None) -> None:
-    """Install the function that ``Plugin.get`` asks for defaults of parameters a file leaves out.
-
-    ``vrtools`` installs the schema's defaults at import; parse itself knows no schema.
-    """
-    global _default_provider
-    _default_provider = provider
 
 
 @dataclass(slots=True)
@@ -148,14 +136,13 @@ class Plugin(PluginBase):
             raise KeyError(f"plugin '{self.label}' has no parameter '{param}'")
         return value
 
-    def get(self, param: str, default: Any = _SCHEMA_DEFAULT) -> Any:
-        """The stored value, or else ``default``; without one, the schema's default (None if unknown)."""
+    def get(self, param: str, default: Any = None) -> Any:
+        """The stored value, or ``default`` when the file leaves the parameter out (like a dict).
+
+        Parse knows no schema: V-Ray's default of an unset parameter is
+        ``vrtools.schema.value(plugin, param)``."""
         value = self._stored(param)
-        if value is not _MISSING:
-            return value
-        if default is _SCHEMA_DEFAULT:
-            return _default_provider(self.type, param) if _default_provider is not None else None
-        return default
+        return default if value is _MISSING else value
 
     def _stored(self, param: str) -> Any:
         if param in self._cache:
@@ -388,12 +375,15 @@ class DocumentChange:
 class Scene:
     """Plugins of a file and everything it includes, in file order."""
 
-    def __init__(self, max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES) -> None:
+    def __init__(self, max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES,
+                 max_decoded_bytes: int | None = None) -> None:
         self.documents: list[Document] = []
         self.plugins: list[Plugin] = []
         self.includes: list[IncludeInfo] = []
         self.errors: list[VrsceneError] = []
         self.max_payload_bytes = max_payload_bytes
+        self.max_decoded_bytes = max_decoded_bytes    # None: decode.default_budget of the files' size
+        self._budget: DecodeBudget | None = None
         self._by_name: dict[str, Plugin] = {}
         self._unnamed: dict[str, Plugin] = {}
         self._decoders: dict[int, Decoder] = {}
@@ -497,11 +487,22 @@ class Scene:
             doc, node = (source.document, source.node) if isinstance(source, _Copied) else (entry.document, p.value)
             dec = self._decoders.get(id(doc))
             if dec is None:
-                dec = self._decoders[id(doc)] = Decoder(doc, self.max_payload_bytes)
+                dec = self._decoders[id(doc)] = Decoder(doc, self.max_payload_bytes, self.decode_budget)
             with np.errstate(over="ignore"):  # 1e999 reads as inf, as in V-Ray; lint reports it
                 p.decoded = dec.value(node)  # type: ignore[arg-type]
             p.is_decoded = True
         return p.decoded
+
+    @property
+    def decode_budget(self) -> DecodeBudget:
+        """The total bytes this scene's payloads may inflate to, shared by all its files (set at the
+        first decode: ``max_decoded_bytes``, else a default relative to the files' size)."""
+        if self._budget is None:
+            limit = self.max_decoded_bytes
+            if limit is None:
+                limit = default_budget(sum(len(d.text) for d in self.documents))
+            self._budget = DecodeBudget(limit)
+        return self._budget
 
     def references(self, entry: ParamEntry) -> list[tuple[str, str | None, int]]:
         """(plugin, output or None, offset) of every reference in a parameter's value, from the
@@ -569,8 +570,8 @@ class Scene:
                 dest = doc.path
             plan.append((dest, change.new if change is not None else doc.text))
         try:
-            _fsutil.write_files([(dest, text.encode("utf-8")) for dest, text in plan])
-        except _fsutil.WriteError as err:
+            write_files([(dest, text.encode("utf-8")) for dest, text in plan])
+        except WriteError as err:
             raise VrsceneError(f"cannot write: {err.reason}" + "".join(
                 f"; could not put back '{p}' (its original bytes are in '{k}')" for p, k in err.not_restored),
                 err.path, 0, 0, kind="write") from err
@@ -674,16 +675,18 @@ class _Loader:
 
 
 def load(path: str | os.PathLike[str], *, follow_includes: bool = True, include_root: str | None = None,
-         recover: bool = False, max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES) -> Scene:
+         recover: bool = False, max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES,
+         max_decoded_bytes: int | None = None) -> Scene:
     """Read a .vrscene file and, by default, the files it includes.
 
     Includes resolve relative to the including file and must stay below ``include_root`` (the root
     file's folder by default). Payloads are not decoded until read. With ``recover`` every error is
     collected in ``Scene.errors`` and every readable block is kept; otherwise the first error raises
-    :class:`VrsceneError`.
+    :class:`VrsceneError`. ``max_decoded_bytes`` bounds what all payloads together may inflate to
+    (default: ``decode.default_budget``, 64 times the files' size within [1 GiB, half the memory]).
     """
     display = os.fspath(path)
-    scene = Scene(max_payload_bytes)
+    scene = Scene(max_payload_bytes, max_decoded_bytes)
     root = include_root if include_root is not None else (os.path.dirname(os.path.abspath(display)))
     loader = _Loader(scene, root, follow_includes, recover)
     text = read_text(display)
@@ -693,9 +696,9 @@ def load(path: str | os.PathLike[str], *, follow_includes: bool = True, include_
 
 def loads(text: str, *, path: str | None = None, follow_includes: bool = False,
           include_root: str | None = None, recover: bool = False,
-          max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES) -> Scene:
+          max_payload_bytes: int = codecs.DEFAULT_MAX_PAYLOAD_BYTES, max_decoded_bytes: int | None = None) -> Scene:
     """Parse .vrscene text. ``path`` names it in errors and is where includes resolve from."""
-    scene = Scene(max_payload_bytes)
+    scene = Scene(max_payload_bytes, max_decoded_bytes)
     base = os.path.dirname(os.path.abspath(path)) if path else os.getcwd()
     loader = _Loader(scene, include_root or base, follow_includes, recover)
     loader.add_text(text, path, os.path.realpath(path) if path else None, ())

@@ -329,7 +329,9 @@ def _canonical_value(doc: Document, node: VNode, depth: int) -> str:
     args = [_canonical_value(doc, a, depth + 1) for a in node.args]
     if node.name in ("ListIntHex", "ListFloatHex", "ListVectorHex", "ListColorHex", "TransformHex"):
         return f"{node.name}({', '.join(args)})"
-    multiline = node.name == "List" and any(
+    # a List of lists (map_channels) keeps the layout it was written in: on one line as vrtools'
+    # writer puts it, or one item per line as V-Ray's exporters do
+    multiline = node.name == "List" and "\n" in src and any(
         isinstance(a, (VCall, VTextList)) and (a.name.startswith("List")) for a in node.args)
     if multiline:
         pad = INDENT * (depth + 2)
@@ -362,10 +364,9 @@ def _split_top(inner: str) -> list[str]:
     return parts
 
 
-def _canonical_comments(doc: Document, start: int, end: int, indent: str) -> list[str]:
-    """The comment lines inside a trivia span, each on its own line at ``indent``."""
-    lines = []
-    text = doc.text[start:end]
+def _comment_spans(text: str) -> list[tuple[int, int]]:
+    """(start, end) of each ``//`` and ``/* */`` comment in a trivia text, in order."""
+    spans = []
     i = 0
     while True:
         a = text.find("//", i)
@@ -374,38 +375,66 @@ def _canonical_comments(doc: Document, start: int, end: int, indent: str) -> lis
             break
         if b != -1 and (a == -1 or b < a):
             e = text.find("*/", b) + 2
-            lines.append(indent + text[b:e])
-            i = e
+            spans.append((b, e))
         else:
             e = text.find("\n", a)
             e = len(text) if e == -1 else e
-            lines.append(indent + text[a:e].rstrip())
-            i = e
-    return lines
+            spans.append((a, e))
+        i = e
+    return spans
+
+
+def _comment_line(text: str, start: int, end: int) -> str:
+    piece = text[start:end]
+    return piece if piece.startswith("/*") else piece.rstrip()
+
+
+def _canonical_comments(doc: Document, start: int, end: int, indent: str) -> list[str]:
+    """The comment lines inside a trivia span, each on its own line at ``indent``."""
+    text = doc.text[start:end]
+    return [indent + _comment_line(text, a, e) for a, e in _comment_spans(text)]
+
+
+def _top_comments(doc: Document, start: int, end: int) -> tuple[list[str], bool]:
+    """A top-level trivia span's comment lines with the blank lines between them kept (one for
+    any number), and whether a blank line follows the last comment (V-Ray's exporters put one
+    after their header; vrtools' writer too)."""
+    text = doc.text[start:end]
+    lines: list[str] = []
+    prev = None
+    for a, e in _comment_spans(text):
+        if prev is not None and text.count("\n", prev, a) >= 2:
+            lines.append("")
+        lines.append(_comment_line(text, a, e))
+        prev = e
+    return lines, prev is not None and text.count("\n", prev) >= 2
 
 
 def format_document(doc: Document) -> str:
     """Canonical layout: blocks separated by a blank line, ``  name=value;`` one per line, comments
-    kept in place, payloads and number literals untouched. Idempotent."""
+    kept in place (at the top level with a blank line where the source has one or more), payloads
+    and number literals untouched. Idempotent."""
     out: list[str] = []
     prev_was_comment = False
+    blank_after_comment = False   # the source has a blank line between the last comment and what follows
     for item in doc.items:
         if isinstance(item, Trivia):
-            comments = _canonical_comments(doc, item.start, item.end, "")
+            comments, blank = _top_comments(doc, item.start, item.end)
             if comments:
                 if out and not prev_was_comment:
                     out.append("")
                 out.extend(comments)
-                prev_was_comment = True
+                prev_was_comment, blank_after_comment = True, blank
             continue
         if isinstance(item, Include):
-            if out and not prev_was_comment and not out[-1].startswith("#include"):
+            if out and (not prev_was_comment and not out[-1].startswith("#include")
+                        or prev_was_comment and blank_after_comment):
                 out.append("")
             out.append(emit_include(doc, item))
             prev_was_comment = False
             continue
         if isinstance(item, Block):
-            if out and not prev_was_comment:
+            if out and (not prev_was_comment or blank_after_comment):
                 out.append("")
             head = f"{item.type} {item.name}" if item.name else item.type
             out.append(head + " {")

@@ -9,6 +9,7 @@ from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any
 
+from ..parse.scene import Plugin
 from ..parse.values import AColor, Color, Matrix, Transform, Vector
 from . import overlay
 
@@ -167,9 +168,19 @@ def search(word: str) -> list[tuple[str, str | None]]:
 
 
 def default_for(plugin_type: str, param: str) -> Any:
-    """The schema default of a parameter, or None when unknown (the hook behind ``Plugin.get``)."""
+    """The schema default of a parameter, or None when unknown."""
     s = spec(plugin_type)
     if s is None:
         return None
     p = s.params.get(param)
     return None if p is None else p.default
+
+
+_UNSET = object()
+
+
+def value(plugin: Plugin, param: str) -> Any:
+    """What V-Ray uses for ``param``: the value stored in the file, else the schema default (None
+    when neither is known). ``plugin.get(param)`` is the stored value alone."""
+    stored = plugin.get(param, _UNSET)
+    return default_for(plugin.type, param) if stored is _UNSET else stored

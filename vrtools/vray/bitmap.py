@@ -77,7 +77,7 @@ class Transfer:
 
 def _number(buf: Plugin, name: str, fallback: float) -> float:
     """A parameter's first key as a finite number: stored, else the schema default, else ``fallback``."""
-    v = first_key(buf.get(name, None))
+    v = first_key(buf.get(name))
     if v is None:
         v = default_for(buf.type, name)
     if isinstance(v, (PluginRef, OutputRef)) or v is None:

@@ -24,8 +24,8 @@ from ..diagnostics import SourceLoc
 from ..parse import IncludeInfo, ParamEntry, Plugin, Scene, VrsceneError
 from ..parse.values import key_values
 from ..parse.syntax import Document
-from ..schema import default_for
 from ..schema import spec as schema_spec
+from ..schema import value as schema_value
 
 INCLUDE = "#include"
 
@@ -44,7 +44,6 @@ READ_WHEN: dict[tuple[str, str], tuple[str, frozenset]] = {
 WINDOWS_ABSOLUTE = re.compile(r"^(?:[A-Za-z]:[\\/]|\\\\[^\\])")
 _TOKENS = re.compile(r"<udim>|<uvtile>|<u>|<v>|<framenum>|\$n?[uv]|#+|%0?\d*d", re.IGNORECASE)
 _ENV = re.compile(r"\$\{(\w+)\}")
-_MISSING = object()
 
 
 def on_windows() -> bool:
@@ -65,19 +64,13 @@ def file_params(plugin_type: str) -> frozenset[str]:
     return frozenset(n for n, ps in spec.params.items() if ps.is_file) if spec is not None else frozenset()
 
 
-def _value(plugin: Plugin, param: str) -> object:
-    """The value in the file, else the schema's default (None when neither is known)."""
-    value = plugin.get(param, _MISSING)
-    return default_for(plugin.type, param) if value is _MISSING else value
-
-
 def is_read(plugin: Plugin, param: str) -> bool:
     """Whether V-Ray reads this file parameter with the plugin's current settings."""
     switch = READ_WHEN.get((plugin.type, param))
     if switch is None:
         return True
     name, values = switch
-    value = _value(plugin, name)
+    value = schema_value(plugin, name)
     if value is None:
         return True
     keys = key_values(value)
@@ -86,7 +79,7 @@ def is_read(plugin: Plugin, param: str) -> bool:
 
 def is_frame_sequence(plugin: Plugin) -> bool:
     """A ``BitmapBuffer`` with ``frame_sequence=1``: its file name's last number is the frame."""
-    return plugin.type == "BitmapBuffer" and bool(_value(plugin, "frame_sequence"))
+    return plugin.type == "BitmapBuffer" and bool(schema_value(plugin, "frame_sequence"))
 
 
 # ---- the references -----------------------------------------------------------------------------
@@ -181,7 +174,7 @@ def param_refs(scene: Scene, *, unread: bool = False) -> list[FileRef]:
             if not read and not unread:
                 continue
             try:
-                value = plugin.get(param, None)
+                value = plugin.get(param)
             except VrsceneError:
                 continue
             keys = key_values(value)

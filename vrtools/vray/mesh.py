@@ -269,7 +269,7 @@ def mesh_sample(plugin: Plugin, time: float | None = None,
     """The mesh's ``params`` at ``time`` (each the key in force then; the first key without a time).
 
     Raises the parser's ``VrsceneError`` when a payload does not decode."""
-    return MeshSample(plugin, time, {name: key_at(plugin.get(name, None), time) for name in params})
+    return MeshSample(plugin, time, {name: key_at(plugin.get(name), time) for name in params})
 
 
 def mesh_samples(plugin: Plugin, params: tuple[str, ...]) -> list[MeshSample]:
@@ -277,7 +277,7 @@ def mesh_samples(plugin: Plugin, params: tuple[str, ...]) -> list[MeshSample]:
     is animated); a sample whose values are all the same objects as an earlier one's is left out.
 
     Raises the parser's ``VrsceneError`` when a payload does not decode."""
-    raw = {name: plugin.get(name, None) for name in params}
+    raw = {name: plugin.get(name) for name in params}
     times = key_times(raw.values())
     if not times:
         return [MeshSample(plugin, None, raw)]

@@ -13,6 +13,7 @@ from ...parse.scene import Plugin
 from ...parse.values import AColor, Color, Interpolated, OutputRef, PluginRef, Vector, first_key, key_values
 from ...parse.writer import format_value
 from ...schema import overlay
+from ...schema import value as schema_value
 from ..context import LintContext
 
 
@@ -60,8 +61,8 @@ def show(value: Any) -> str:
 def shown(plugin: Plugin, param: str) -> str:
     """How a message states a parameter's value: ``is 0`` or ``is not set (default 0)``."""
     if param in plugin:
-        return f"is {show(plugin.get(param))}"
-    return f"is not set (default {show(plugin.get(param))})"
+        return f"is {show(plugin[param])}"
+    return f"is not set (default {show(schema_value(plugin, param))})"
 
 
 def recommendation(plugin_type: str, param: str) -> overlay.Recommendation:
