@@ -6,6 +6,7 @@ import json
 import shutil
 from pathlib import Path
 
+import pytest
 from click.testing import CliRunner
 
 from vrtools.cli import main
@@ -62,6 +63,104 @@ def test_fmt_check_and_in_place(tmp_path: Path) -> None:
     assert code == 0 and messy.read_text() == out
     code, _, _ = run("fmt", "--check", str(messy))
     assert code == 0
+
+
+def test_fmt_diff_shows_what_would_change_and_writes_nothing(tmp_path: Path) -> None:
+    messy = tmp_path / "messy.vrscene"
+    messy.write_text("// keep me\nNode   a{visible= 1;}")                   # no newline at the end
+    clean = tmp_path / "clean.vrscene"
+    clean.write_text("Node a {\n  visible=1;\n}\n")
+    code, out, _ = run("fmt", "--diff", str(messy), str(clean))
+    assert code == 1 and messy.read_text() == "// keep me\nNode   a{visible= 1;}"
+    assert out == (f"--- a/{messy}\n+++ b/{messy}\n@@ -1,2 +1,4 @@\n // keep me\n-Node   a{{visible= 1;}}\n"
+                   "\\ No newline at end of file\n+Node a {\n+  visible=1;\n+}\n")
+    assert run("fmt", "--diff", str(clean)) == (0, "", "")
+
+
+@pytest.mark.parametrize("flags", [("--check", "--in-place"), ("--diff", "--check"), ("--diff", "--in-place")])
+def test_fmt_modes_exclude_each_other(tmp_path: Path, flags: tuple[str, str]) -> None:
+    f = tmp_path / "s.vrscene"
+    f.write_text("Node   a{visible= 1;}\n")
+    code, _, err = run("fmt", *flags, str(f))
+    assert code == 2 and f"{flags[0]} and {flags[1]} exclude each other" in err
+    assert f.read_text() == "Node   a{visible= 1;}\n"
+
+
+def test_fmt_keeps_a_blank_line_after_a_top_level_comment_and_a_list_s_layout(tmp_path: Path) -> None:
+    """V-Ray's exporters and vrtools' writer put a blank line after the header comment; a List of
+    lists stays on one line (vrtools' writer) or one item per line (V-Ray's exporters)."""
+    f = tmp_path / "s.vrscene"
+    text = ("// header\n\n\n// frame 1\n\nNode a {\n  visible=1;\n}\n\n// about b\nNode b {\n"
+            "  map_channels=List(List(1, ListVector(Vector(0, 0, 0)), ListInt(0)));\n}\n")
+    f.write_text(text)
+    code, out, _ = run("fmt", str(f))
+    assert code == 0 and out == text.replace("\n\n\n", "\n\n")
+    f.write_text("Node b {\n  map_channels=List(\n  List(1,\n ListInt(0)));\n}\n")
+    _, out, _ = run("fmt", str(f))
+    assert out == "Node b {\n  map_channels=List(\n    List(\n      1,\n      ListInt(0)\n    )\n  );\n}\n"
+    f.write_text(out)
+    assert run("fmt", "--check", str(f))[0] == 0
+
+
+# ---- everything vrtools writes is already canonical -----------------------------------------------
+
+def fmt_check(path: Path) -> None:
+    code, out, _ = run("fmt", "--check", str(path))
+    assert code == 0, run("fmt", "--diff", str(path))[1]
+
+
+def test_the_demo_scene_is_canonical(tmp_path: Path) -> None:
+    code, out, _ = run("demo", str(tmp_path / "demo"), "--spp", "1")
+    assert code == 0, out
+    fmt_check(tmp_path / "demo" / "demo.vrscene")
+
+
+@pytest.mark.parametrize("obj", [
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\nusemtl a\nf 1/1 2/2 3/3\n"
+    "usemtl b\nf 2/2 4/4 3/3\n",                                      # UVs (map_channels), two materials
+], ids=["plain", "uvs-materials"])
+def test_convert_to_vrscene_is_canonical(tmp_path: Path, obj: str) -> None:
+    (tmp_path / "x.obj").write_text(obj)
+    code, out, err = run("convert", str(tmp_path / "x.obj"), str(tmp_path / "y.vrscene"))
+    assert code == 0, out + err
+    fmt_check(tmp_path / "y.vrscene")
+
+
+CANONICAL = ("// a canonical scene\n\nSettingsRaycaster s {\n  embreeUse=0;\n}\n\nSunLight sun {\n"
+             "  intensity_multiplier=1;\n}\n\nTexChecker orphan {\n  color1=Color(1, 1, 1);\n}\n\n"
+             "BRDFDiffuse d {\n  color=Color(1, 1, 1);\n}\n")
+
+
+def test_lint_fix_results_are_canonical(tmp_path: Path) -> None:
+    f = tmp_path / "s.vrscene"
+    f.write_text(CANONICAL)
+    fmt_check(f)
+    code, out, err = run("lint", "--select", "VR309,VR603", "--fix", str(f))   # one set, one added parameter
+    assert "(2 fixed)" in out + err and f.read_text() != CANONICAL
+    fmt_check(f)
+
+
+@pytest.mark.xfail(strict=True, reason="writer.emit_document: deleting a block between two blank-line "
+                                       "separators leaves two blank lines (parse's edit API, not fmt)")
+def test_lint_unsafe_fix_deleting_a_block_is_canonical(tmp_path: Path) -> None:
+    f = tmp_path / "s.vrscene"
+    f.write_text(CANONICAL)
+    code, out, err = run("lint", "--select", "VR204", "--fix", "--unsafe-fixes", str(f))
+    assert "orphan" not in f.read_text() and "(1 fixed)" in out + err
+    fmt_check(f)
+
+
+def test_assets_remap_output_is_canonical(tmp_path: Path) -> None:
+    scene = tmp_path / "s.vrscene"
+    scene.write_text('// shot\n\n#include "Z:/proj/lib.vrscene"\n\nBitmapBuffer b {\n'
+                     '  file="Z:/proj/tex/a b.png";\n}\n\nGeomMeshFile p {\n  file="Z:/proj/m.vrmesh";\n}\n')
+    fmt_check(scene)
+    out_scene = tmp_path / "out.vrscene"
+    code, out, err = run("assets", "remap", str(scene), "--map", "Z:/proj=/mnt/some proj", "-o", str(out_scene))
+    assert code == 0, out + err
+    assert '"/mnt/some proj/tex/a b.png"' in out_scene.read_text()
+    fmt_check(out_scene)
 
 
 def test_fmt_refuses_broken_input_and_leaves_it_alone(tmp_path: Path) -> None:

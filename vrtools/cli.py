@@ -27,6 +27,31 @@ def _fail_input(message: str) -> None:
     sys.exit(EXIT_INPUT)
 
 
+#: Optional modules -> the extra that installs them (pyproject.toml's optional-dependencies).
+EXTRAS = {"embreex": "render", "OpenImageIO": "render", "trimesh": "convert", "xatlas": "convert",
+          "pymeshlab": "convert", "mapbox_earcut": "convert", "pxr": "convert", "blosc": "convert",
+          "blosc2": "convert", "dask": "dask", "distributed": "dask", "hypothesis": "test"}
+
+
+def missing_extra_message(err: ModuleNotFoundError) -> str | None:
+    """'needs the render extra' for a module an optional extra provides, else None (a real bug)."""
+    top = (err.name or "").split(".")[0]
+    extra = EXTRAS.get(top)
+    if extra is None:
+        return None
+    return (f"vrtool: this needs the optional '{extra}' dependencies (module '{top}' is not installed): "
+            f"pip install 'vrtools[{extra}]'")
+
+
+def _internal_error(err: BaseException) -> None:
+    """A bug: say so plainly and exit 2 (never 1: that would read as "findings" to a CI gate)."""
+    if os.environ.get("VRTOOL_DEBUG"):
+        raise err
+    click.echo(f"vrtool: internal error: {type(err).__name__}: {err} "
+               "(set VRTOOL_DEBUG=1 for the traceback and please report it)", err=True)
+    sys.exit(EXIT_INPUT)
+
+
 def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     """Turn library errors into ``path:line:col: message`` and exit 2; never a traceback."""
     @functools.wraps(fn)
@@ -39,6 +64,11 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, sys.stdout.fileno())
             sys.exit(EXIT_OK)
+        except ModuleNotFoundError as err:
+            message = missing_extra_message(err)
+            if message is None:
+                _internal_error(err)
+            _fail_input(message)
         except (OSError, ValueError) as err:
             from .convert.mesh import MeshError
             _fail_input(str(err) if isinstance(err, MeshError) else f"vrtool: {err}")
@@ -51,11 +81,7 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
             click.echo(f"vrtool: stopped by {stop.name}", err=True)
             sys.exit(stop.exit_code)
         except Exception as err:  # pragma: no cover - a bug; say so plainly
-            if os.environ.get("VRTOOL_DEBUG"):
-                raise
-            click.echo(f"vrtool: internal error: {type(err).__name__}: {err} "
-                       "(set VRTOOL_DEBUG=1 for the traceback and please report it)", err=True)
-            sys.exit(EXIT_INPUT)  # never 1: that would read as "findings" to a CI gate
+            _internal_error(err)
     return wrapper
 
 
@@ -116,19 +142,30 @@ def info(scene: str, as_json: bool, no_includes: bool) -> None:
 @main.command()
 @click.argument("scenes", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("--check", is_flag=True, help="Exit 1 when a file would change; write nothing.")
+@click.option("--diff", "show_diff", is_flag=True,
+              help="Print a unified diff of what would change; exit 1 if anything would; write nothing.")
 @click.option("--in-place", "in_place", is_flag=True, help="Rewrite the files in place.")
 @handle_errors
-def fmt(scenes: tuple[str, ...], check: bool, in_place: bool) -> None:
+def fmt(scenes: tuple[str, ...], check: bool, show_diff: bool, in_place: bool) -> None:
     """Format SCENES canonically: blocks one blank line apart, '  name=value;' one per line,
     comments kept, payloads and number literals untouched.
 
-    Without --check or --in-place the formatted text of one file goes to standard output.
+    Without --check, --diff or --in-place the formatted text of one file goes to standard output.
     """
+    import difflib
     from ._fsutil import atomic_write_text
     if check and in_place:
         raise click.UsageError("--check and --in-place exclude each other")
-    if not check and not in_place and len(scenes) > 1:
-        raise click.UsageError("give --in-place or --check to format several files")
+    if show_diff and (check or in_place):
+        raise click.UsageError(f"--diff and {'--check' if check else '--in-place'} exclude each other")
+    if not check and not in_place and not show_diff and len(scenes) > 1:
+        raise click.UsageError("give --in-place, --check or --diff to format several files")
+
+    def unified(path: str, old: str, new: str) -> str:
+        """``a/PATH`` -> ``b/PATH``; a last line without a newline is marked as diff(1) does."""
+        lines = difflib.unified_diff(old.splitlines(True), new.splitlines(True), f"a/{path}", f"b/{path}")
+        return "".join(ln if ln.endswith("\n") else ln + "\n\\ No newline at end of file\n" for ln in lines)
+
     changed = 0
     for path in scenes:
         text = read_text(path)
@@ -138,13 +175,15 @@ def fmt(scenes: tuple[str, ...], check: bool, in_place: bool) -> None:
         changed += 1
         if check:
             click.echo(f"would reformat {path}")
+        elif show_diff:
+            click.echo(unified(path, text, formatted), nl=False)
         elif in_place:
             atomic_write_text(path, formatted)
             click.echo(f"reformatted {path}", err=True)
-    if not check and not in_place:
+    if not check and not in_place and not show_diff:
         text = read_text(scenes[0])
         click.echo(format_document(parse_document(text, scenes[0])), nl=False)
-    if check and changed:
+    if (check or show_diff) and changed:
         sys.exit(EXIT_FINDINGS)
 
 
@@ -265,14 +304,14 @@ BIG_INPUT_BYTES = 16 << 20     # inputs at least this big get a progress bar (on
 def _convert_reporters(inputs: list[str], quiet: bool, stream: Any = None) -> tuple[Any, Any]:
     """(stage message callback, progress-bar callback) for one conversion: nothing when quiet or
     when ``stream`` (stderr) is not a terminal; a bar for big inputs, stage lines for small ones."""
+    from .progress import is_terminal, terminal_bar
     stream = sys.stderr if stream is None else stream
-    if quiet or not stream.isatty():
+    if quiet or not is_terminal(stream):
         return None, None
     size = sum(os.path.getsize(p) for p in inputs if os.path.isfile(p))
     if size >= BIG_INPUT_BYTES:
-        from .convert.progress import ProgressBar
         label = os.path.basename(inputs[0]) + (f" (+{len(inputs) - 1})" if len(inputs) > 1 else "")
-        return None, ProgressBar(label, stream)
+        return None, terminal_bar(label, stream)
     return (lambda msg: click.echo(f"  {msg}", err=True)), None
 
 
@@ -391,10 +430,8 @@ def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: 
     if jobs > 1 and len(jobs_list) > 1:
         jobs_list = [(i, o, opts, True) for i, o, opts, _ in jobs_list]    # no bars from parallel workers
         from concurrent.futures import ProcessPoolExecutor
-        batch = None
-        if not quiet and sys.stderr.isatty():
-            from .convert.progress import ProgressBar
-            batch = ProgressBar(f"{len(jobs_list)} files, {jobs} jobs", sys.stderr)
+        from .progress import terminal_bar
+        batch = terminal_bar(f"{len(jobs_list)} files, {jobs} jobs", quiet=quiet)
         results = []
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             try:
@@ -415,7 +452,7 @@ def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: 
         for r in results:
             click.echo(r.summary())
             for note in r.notes:
-                click.echo(f"  note: {note}")
+                click.echo(f"  note: {note.message}")
 
 
 @main.command()
@@ -438,12 +475,22 @@ def render(scene: str, output: tuple[str, ...], spp: int | None, time_limit: flo
            width: int | None, height: int | None, region: tuple[int, int, int, int] | None, camera: str | None,
            seed: int, quiet: bool, half: bool) -> None:
     """Render SCENE with the NumPy + embreex reference path tracer (for validation, not beauty)."""
-    from .render import cli_render, tune_malloc
+    from .progress import terminal_bar
+    from .render import render_file, tune_malloc, write_outputs
     tune_malloc()      # this is our own process: keep freed heap memory for reuse (~10% faster)
-    summary = cli_render(scene, list(output), spp=spp, time_limit=time_limit, noise_threshold=noise_threshold,
-                         width=width, height=height, region=tuple(region) if region else None,
-                         camera=camera, seed=seed, quiet=quiet, half=half)
-    click.echo(summary.line())
+    bar = terminal_bar("render", quiet=quiet)     # None off a terminal: no carriage returns in logs
+    try:
+        result = render_file(scene, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, width=width,
+                             height=height, region=tuple(region) if region else None, camera=camera, seed=seed,
+                             progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    write_outputs(result, list(output), half=half)
+    if not quiet:
+        for warning in result.warnings:
+            click.echo(f"warning: {warning.message}", err=True)
+    click.echo(result.summary.line())
 
 
 @main.command()
@@ -546,7 +593,7 @@ def _codes(values: tuple[str, ...]) -> list[str]:
 @click.option("--ignore", multiple=True, help="Rules to skip.")
 @click.option("--extend-select", multiple=True, help="Rules to add to the selection.")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False, exists=True),
-              help="A vrtool.toml or pyproject.toml (default: the nearest one from the current folder).")
+              help="A vrtool.toml or pyproject.toml for every file (default: the nearest one upward from each file).")
 @click.option("--standalone", is_flag=True,
               help="Check every file as a whole scene: a fragment's dangling references are errors.")
 @click.option("--fix", is_flag=True, help="Apply safe fixes in place.")
@@ -554,7 +601,7 @@ def _codes(values: tuple[str, ...]) -> list[str]:
 @click.option("--diff", is_flag=True, help="Show what the fixes would change; write nothing.")
 @click.option("--output-format", type=click.Choice(["text", "json", "sarif", "github"]), default="text",
               show_default=True)
-@click.option("--statistics", is_flag=True, help="Print counts per rule instead of each finding.")
+@click.option("--statistics", is_flag=True, help="Print counts per rule instead of each finding (JSON with --output-format json).")
 @click.option("--list-rules", is_flag=True, help="List every rule and exit.")
 @click.option("--markdown", is_flag=True, help="With --list-rules: the docs/rules.md catalogue.")
 @click.option("--exit-zero", is_flag=True, help="Exit 0 even when there are findings.")
@@ -567,7 +614,10 @@ def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...
          statistics: bool, list_rules: bool, markdown: bool, exit_zero: bool, fail_on: str, quiet: bool) -> None:
     """Lint .vrscene files or folders (default: the current folder).
 
-    Exit codes: 0 clean, 1 findings, 2 usage errors or unreadable input.
+    Each file is linted with the nearest configuration upward from it (--config: one for all).
+    Folders are expanded without what the configurations' exclude patterns and .gitignore files
+    skip; a file named here is always linted. Exit codes: 0 clean, 1 findings, 2 usage errors or
+    unreadable input.
     """
     from pathlib import Path
     from .lint import config as lint_config
@@ -587,16 +637,13 @@ def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...
     if unsafe_fixes and not (fix or diff):
         raise click.UsageError("--unsafe-fixes goes with --fix or --diff")
     try:
-        cfg = (lint_config.load_file(Path(config_file)) if config_file
-               else lint_config.discover(os.getcwd()))
-        if select:
-            cfg.select = _codes(select)
-        cfg.ignore = [*cfg.ignore, *_codes(ignore)]
-        cfg.extend_select = [*cfg.extend_select, *_codes(extend_select)]
-        lint_config.check_selectors([*(cfg.select or []), *cfg.ignore, *cfg.extend_select], "command line")
+        configs = lint_config.ConfigResolver(
+            lint_config.load_file(Path(config_file)) if config_file else None,
+            select=_codes(select), ignore=_codes(ignore), extend_select=_codes(extend_select))
+        run = lint_paths(paths or (".",), configs, fix=fix, unsafe_fixes=unsafe_fixes, diff=diff,
+                         standalone=standalone)
     except lint_config.ConfigError as err:
         _fail_input(f"vrtool: {err}")
-    run = lint_paths(paths or (".",), cfg, fix=fix, unsafe_fixes=unsafe_fixes, diff=diff, standalone=standalone)
     if not run.inputs:
         click.echo("vrtool: no .vrscene files to lint", err=True)
         return
@@ -610,9 +657,10 @@ def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...
     if diff:
         sys.exit(run.exit_code(fail_on, exit_zero))
     if statistics:
-        click.echo(report.statistics(run.diagnostics), nl=False)
+        stats = report.statistics_json if output_format == "json" else report.statistics
+        click.echo(stats(run.diagnostics), nl=False)
     else:
-        click.echo(report.render(output_format, run.diagnostics, [r.code for r in run.config.rules_for()]), nl=False)
+        click.echo(report.render(output_format, run.diagnostics, [r.code for r in run.rules]), nl=False)
     if output_format == "text" and not quiet:
         click.echo(report.summary(run.diagnostics, run.fixed, len(run.unreadable)), err=not run.diagnostics)
     sys.exit(run.exit_code(fail_on, exit_zero))

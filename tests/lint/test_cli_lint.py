@@ -62,6 +62,7 @@ def test_json_sarif_github(tmp_path: Path) -> None:
     _, out, _ = run("--select", "VR103", "--output-format", "json", str(f), cwd=tmp_path)
     (d,) = json.loads(out)
     assert (d["code"], d["line"], d["column"], d["pointer"]) == ("VR103", 2, 7, "RenderView@v/fov")
+    assert (d["end_line"], d["end_column"], d["url"]) == (2, 10, "docs/rules.md#vr103")
     _, out, _ = run("--select", "VR103,VR309", "--output-format", "sarif", str(f), cwd=tmp_path)
     sarif = json.loads(out)
     assert sarif["version"] == "2.1.0"
@@ -70,7 +71,10 @@ def test_json_sarif_github(tmp_path: Path) -> None:
     assert ids == ["VR103", "VR309"] and run0["tool"]["driver"]["rules"][0]["help"]["text"].startswith("VR103")
     res = run0["results"][0]
     assert res["ruleId"] == "VR103" and res["level"] == "error" and res["ruleIndex"] == 0
-    assert res["locations"][0]["physicalLocation"]["region"] == {"startLine": 2, "startColumn": 7}
+    assert res["locations"][0]["physicalLocation"]["region"] == {"startLine": 2, "startColumn": 7,
+                                                                 "endLine": 2, "endColumn": 10}
+    assert res["locations"][0]["physicalLocation"]["artifactLocation"] == {"uri": f.as_uri()}
+    assert run0["invocations"] == [{"executionSuccessful": True}]
     assert run0["results"][1]["level"] == "warning"
     _, out, _ = run("--select", "VR103", "--output-format", "github", str(f), cwd=tmp_path)
     assert out.startswith(f"::error file={f},line=2,col=7,title=VR103 wrong-type::parameter 'fov'")
@@ -100,19 +104,40 @@ def test_list_rules_and_docs_are_current() -> None:
     assert docs.read_text() == rules_markdown(), "docs/rules.md is stale: run vrtool lint --list-rules --markdown > docs/rules.md"
 
 
-def test_pre_commit_hook_entry_runs_on_a_fixture(tmp_path: Path) -> None:
+def hook(name: str) -> tuple[list[str], str, str]:
+    """(the entry as argv with the installed executable, the files regex, the hook's text)."""
     hooks = (REPO / ".pre-commit-hooks.yaml").read_text()
-    hook = hooks.split("\n- id: vrtool-lint\n", 1)[1].split("\n- id:", 1)[0]
-    entry = re.search(r"^\s*entry:\s*(.+)$", hook, re.M).group(1).strip()
-    files = re.search(r"^\s*files:\s*(.+)$", hook, re.M).group(1).strip()
-    assert re.search(files, "scene.vrscene") and not re.search(files, "scene.vrmesh")
+    text = hooks.split(f"\n- id: {name}\n", 1)[1].split("\n- id:", 1)[0]
+    entry = re.search(r"^\s*entry:\s*(.+)$", text, re.M).group(1).strip()
+    files = re.search(r"^\s*files:\s*(.+)$", text, re.M).group(1).strip()
+    assert re.search(r"^\s*language:\s*python\s*$", text, re.M)
     argv = shlex.split(entry)
-    exe = Path(sys.executable).parent / argv[0]
+    return [str(Path(sys.executable).parent / argv[0]), *argv[1:]], files, text
+
+
+def test_pre_commit_hook_entry_runs_on_a_fixture(tmp_path: Path) -> None:
+    (exe, *args), files, text = hook("vrtool-lint")
+    assert "entry: vrtool lint\n" in text                                     # unchanged
+    assert re.search(files, "scene.vrscene") and not re.search(files, "scene.vrmesh")
     bad = tmp_path / "bad.vrscene"
     bad.write_text(BAD)
-    proc = subprocess.run([str(exe), *argv[1:], "--select", "VR1", str(bad)], capture_output=True, text=True)
+    proc = subprocess.run([exe, *args, "--select", "VR1", str(bad)], capture_output=True, text=True)
     assert proc.returncode == 1 and "VR103" in proc.stdout
     good = tmp_path / "good.vrscene"
     good.write_text("RenderView v {\n  fov=0.8;\n}\n")
-    proc = subprocess.run([str(exe), *argv[1:], "--select", "VR1", str(good)], capture_output=True, text=True)
+    proc = subprocess.run([exe, *args, "--select", "VR1", str(good)], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_pre_commit_fmt_hook_rewrites_files_like_ruff_format(tmp_path: Path) -> None:
+    (exe, *args), files, text = hook("vrtool-fmt")
+    assert args == ["fmt", "--in-place"] and re.search(files, "a.vrscene") and not re.search(files, "a.vrmesh")
+    messy = tmp_path / "messy.vrscene"
+    messy.write_text("Node   a{visible= 1;}\n")
+    good = tmp_path / "good.vrscene"
+    good.write_text("Node a {\n  visible=1;\n}\n")
+    proc = subprocess.run([exe, *args, str(messy), str(good)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr                     # pre-commit fails the hook: files changed
+    assert messy.read_text() == good.read_text() and proc.stderr == f"reformatted {messy}\n"
+    proc = subprocess.run([exe, *args, str(messy)], capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stderr == ""            # the second run changes nothing

@@ -14,6 +14,7 @@ from vrtools.cli import main
 from vrtools.diagnostics import Severity
 from vrtools.lint import RULES, LintConfig, LintRun, Rule, lint_file, lint_paths
 from vrtools.lint import config as lint_config
+from vrtools.lint.config import ConfigResolver
 from vrtools.lint.context import LintContext
 from vrtools.lint.report import as_json
 
@@ -67,9 +68,14 @@ def test_the_includes_fixture_folder_agrees_with_the_cli(tmp_path: Path) -> None
     cfg = LintConfig(select=["ALL"])
     run = lint_paths(VALID / "includes", cfg)
     assert [Path(f.path).name for f in run.files] == ["root.vrscene"]
-    (tmp_path / "vrtool.toml").write_text('[lint]\nselect = ["ALL"]\n')
+    # the configuration is the nearest one upward from the files (none here), not the current folder's
+    (tmp_path / "vrtool.toml").write_text('[lint]\nselect = ["VR309"]\n')
     code, out, _ = cli("--output-format", "json", str(VALID / "includes"), cwd=tmp_path)
     assert json.loads(out) == json.loads(as_json(run.diagnostics)) and code == run.exit_code()
+    assert json.loads(out) == json.loads(as_json(lint_paths(VALID / "includes", ConfigResolver()).diagnostics))
+    code, out, _ = cli("--config", str(tmp_path / "vrtool.toml"), "--output-format", "json", str(VALID / "includes"),
+                       cwd=tmp_path)
+    assert {d["code"] for d in json.loads(out)} <= {"VR309"}
 
 
 def test_fix_from_the_library_and_the_cli_write_the_same_files(tmp_path: Path) -> None:
@@ -108,6 +114,8 @@ def test_unreadable_input_is_in_the_run_and_exits_2(tmp_path: Path) -> None:
     assert str(bad) == f"{missing}: file does not exist"
     assert [Path(f.path).name for f in run.files] == ["good.vrscene"] and run.diagnostics == []
     assert run.exit_code() == 2 and run.exit_code(exit_zero=True) == 2
+    assert run.diagnostics.unreadable == run.unreadable              # the reporters see them too
+    assert json.loads(as_json(run.diagnostics))[-1]["path"] == str(missing)
     code, out, err = cli("--select", "VR1", str(missing), str(good), cwd=tmp_path)
     assert code == 2 and "All checks passed." not in out + err
     assert err.splitlines() == [f"{missing}: file does not exist", "Found 0 findings; 1 file could not be read."]

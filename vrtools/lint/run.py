@@ -6,21 +6,27 @@ through the scene's edit API (``Scene.changed_documents``, ``Scene.write``) or, 
 records the changes, lints fixed files again, drops duplicate findings and records what could not
 be read. The :class:`LintRun` it returns carries everything a reporter or a caller needs, and its
 exit status (0 clean, 1 findings, 2 unreadable input).
+
+Each file is linted with its own configuration when ``config`` is a
+:class:`~vrtools.lint.config.ConfigResolver` (the nearest configuration file upward, as ruff
+does); folders are expanded without what the configurations' ``exclude`` patterns and the
+``.gitignore`` files skip. A file named explicitly is always linted.
 """
 
 from __future__ import annotations
 
 import difflib
 import os
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Union
 
-from ..diagnostics import Diagnostic, Severity
+from ..diagnostics import Diagnostic, Severity, SourceLoc
 from ..parse.errors import VrsceneError
-from .config import LintConfig
+from ..parse.syntax import Block, Broken, Document, Include, VCall, VTuple
+from .config import ConfigResolver, LintConfig, Patterns
 from .engine import LintResult, lint_file, plan_fixes
-from .rule import Fix
+from .rule import RULES, Fix, Rule
 
 EXIT_OK, EXIT_FINDINGS, EXIT_INPUT = 0, 1, 2
 _RANK = {Severity.INFO: 0, Severity.WARNING: 1, Severity.ERROR: 2}
@@ -85,6 +91,75 @@ class FileRun:
     written: list[str] = field(default_factory=list)
 
 
+class Findings(list):
+    """A run's findings (a list of :class:`Diagnostic`) that also know what a reporter needs
+    beyond each finding: the inputs that could not be read (:attr:`unreadable`) and where each
+    finding ends (:meth:`end`), read from the syntax trees of the run's scenes. So
+    ``report.as_json(run.diagnostics)`` gives what ``vrtool lint --output-format json`` prints."""
+
+    def __init__(self, diagnostics: Iterable[Diagnostic] = (), unreadable: Iterable[Unreadable] = (),
+                 documents: Iterable[Document] = ()) -> None:
+        super().__init__(diagnostics)
+        self.unreadable: list[Unreadable] = list(unreadable)
+        self._documents: dict[str, Document] = {}
+        for doc in documents:
+            if doc.path:
+                self._documents.setdefault(doc.path, doc)
+        self._ends: dict[str, dict[tuple[int, int], SourceLoc]] = {}
+
+    def end(self, d: Diagnostic) -> SourceLoc | None:
+        """Where ``d`` ends (exclusive: the column just after its last character) when its place
+        starts a token of the syntax tree: a parameter's value (the whole value), a parameter, a
+        nested value, a block's ``Type name`` header, an ``#include`` line or its path; None
+        when the end is not known (a parse error's position, a comment)."""
+        loc = d.loc
+        if loc is None or loc.path is None:
+            return None
+        doc = self._documents.get(loc.path)
+        if doc is None:
+            return None
+        ends = self._ends.get(loc.path)
+        if ends is None:
+            ends = self._ends[loc.path] = _token_ends(doc)
+        return ends.get((loc.line, loc.col))
+
+
+def _token_ends(doc: Document) -> dict[tuple[int, int], SourceLoc]:
+    """(line, column) of every token start that a finding can point at -> where the token ends."""
+    spans: list[tuple[int, int]] = []
+    for item in doc.items:
+        if isinstance(item, Block):
+            if item.start < 0:
+                continue
+            head_end = item.name_start + len(item.name) if item.name else item.start + len(item.type)
+            spans.append((item.start, head_end))
+            for p in item.params:
+                if p.is_new:
+                    continue
+                spans.append((p.start, p.end))
+                stack = [p.value] if p.value is not None else []
+                while stack:           # nested values, without recursion (a List can nest deeply)
+                    node = stack.pop()
+                    spans.append((node.start, node.end))
+                    if isinstance(node, VCall):
+                        stack.extend(node.args)
+                    elif isinstance(node, VTuple):
+                        stack.extend(node.items)
+            for b in item.broken:
+                spans.append((b.start, b.end))
+        elif isinstance(item, Include):
+            spans.append((item.start, item.end))
+            spans.append((item.path_start, item.end - 1))
+        elif isinstance(item, Broken):
+            spans.append((item.start, item.end))
+    out: dict[tuple[int, int], SourceLoc] = {}
+    for start, end in spans:
+        if end > start:
+            loc = doc.loc(start)
+            out.setdefault((loc.line, loc.col), doc.loc(end))
+    return out
+
+
 @dataclass
 class LintRun:
     """The outcome of :func:`lint_paths`: findings (de-duplicated, per file in input order), the
@@ -92,10 +167,17 @@ class LintRun:
 
     inputs: list[str]                  # the .vrscene files the paths expanded to
     files: list[FileRun]               # root files (included ones are part of their root)
-    diagnostics: list[Diagnostic]
+    diagnostics: list[Diagnostic]      # a Findings list: it knows the unreadable inputs and the ends
     unreadable: list[Unreadable]
-    config: LintConfig
+    config: LintConfig                 # the explicit configuration, else the first one used
     diff: bool = False                 # a --diff run: nothing was written
+    configs: list[LintConfig] = field(default_factory=list)   # every configuration used, each once
+
+    @property
+    def rules(self) -> list[Rule]:
+        """The rules that ran with any configuration of the run (by code), for a report's catalogue."""
+        codes = {r.code for cfg in (self.configs or [self.config]) for r in cfg.rules_for()}
+        return [RULES[c] for c in sorted(codes) if c in RULES]
 
     @property
     def results(self) -> list[LintResult]:
@@ -136,13 +218,22 @@ class LintRun:
         return EXIT_FINDINGS if self.failing(fail_on) else EXIT_OK
 
 
-def scene_files(paths: Iterable[PathArg]) -> list[str]:
-    """Files as given, folders as every ``*.vrscene`` below them (sorted); each file once."""
+def scene_files(paths: Iterable[PathArg], configs: ConfigResolver | LintConfig | None = None) -> list[str]:
+    """Files as given, folders as every ``*.vrscene`` below them (sorted) that no configuration's
+    ``exclude`` patterns and no ``.gitignore`` file skip; each file once.
+
+    A file named explicitly is always kept, and a folder named explicitly is expanded even if a
+    pattern excludes it (its other patterns still hold inside it). The configuration of each
+    folder is the one ``configs`` gives for it (by default :class:`LintConfig`'s: the usual
+    version-control and virtual-environment folders). ``.gitignore`` files count from the
+    repository root (the folder holding ``.git``; with its ``.git/info/exclude``) down, or from
+    the expanded folder down outside a repository; a deeper one decides first, as in git."""
+    resolver = configs if isinstance(configs, ConfigResolver) else ConfigResolver(configs or LintConfig())
     files: list[str] = []
     seen: set[str] = set()
     for p in paths:
         path = Path(p)
-        found = [str(f) for f in sorted(path.rglob("*.vrscene")) if f.is_file()] if path.is_dir() else [os.fspath(p)]
+        found = _walk(path, resolver) if path.is_dir() else [os.fspath(p)]
         for f in found:
             real = os.path.realpath(f)
             if real not in seen:
@@ -151,12 +242,87 @@ def scene_files(paths: Iterable[PathArg]) -> list[str]:
     return files
 
 
-def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | None = None, *, fix: bool = False,
-               unsafe_fixes: bool = False, diff: bool = False, standalone: bool = False) -> LintRun:
+def _gitignores_above(top: Path) -> list[Patterns]:
+    """The ignore files that apply to ``top`` from above: from the repository root (if ``top`` is
+    in one) down to ``top``'s parent, the root's ``.git/info/exclude`` first."""
+    here = Path(os.path.abspath(top))
+    chain = [here, *here.parents]
+    repo = next((f for f in chain if (f / ".git").exists()), None)
+    if repo is None:
+        return []
+    found: list[Patterns | None] = []
+    exclude = repo / ".git" / "info" / "exclude"
+    if exclude.is_file():
+        found.append(_ignore_file(exclude, repo))
+    for folder in reversed(chain[1:chain.index(repo) + 1]):
+        found.append(_ignore_file(folder / ".gitignore", folder))
+    return [p for p in found if p is not None]
+
+
+def _ignore_file(path: Path, base: Path) -> Patterns | None:
+    try:
+        text = path.read_text(encoding="utf-8", errors="surrogateescape")
+    except OSError:
+        return None
+    return Patterns(base, text.splitlines(), str(path), strict=False)
+
+
+def _ignored(path: str, is_dir: bool, ignores: list[Patterns]) -> bool:
+    for ig in reversed(ignores):        # the deepest file with an opinion decides
+        verdict = ig.match(path, is_dir)
+        if verdict is not None:
+            return verdict
+    return False
+
+
+def _walk(top: Path, resolver: ConfigResolver) -> list[str]:
+    """The ``*.vrscene`` files below ``top`` that are neither excluded nor git-ignored, sorted as
+    paths; excluded and ignored folders are not entered; symbolic links to folders neither."""
+    # patterns that exclude the named folder itself do not apply inside it; by id, with the
+    # patterns themselves kept alive so that no id is reused during the walk
+    relaxed: dict[int, tuple[Patterns, Patterns]] = {}
+
+    def inside(pats: Patterns) -> Patterns:
+        got = relaxed.get(id(pats))
+        if got is None:
+            got = relaxed[id(pats)] = (pats, pats.without_matches_of(top) if pats.match(top, True) else pats)
+        return got[1]
+
+    def skip(path: str, is_dir: bool, excludes: Patterns, ignores: list[Patterns] | None) -> bool:
+        return bool(excludes.match(path, is_dir)) or (ignores is not None and _ignored(path, is_dir, ignores))
+
+    chains: dict[str, list[Patterns]] = {os.fspath(top): [inside(p) for p in _gitignores_above(top)]}
+    found: list[Path] = []
+    for folder, dirs, names in os.walk(top):
+        cfg = resolver.for_folder(folder)
+        excludes = inside(cfg.excludes())
+        chain = chains.pop(folder, [])
+        if cfg.respect_gitignore:
+            own = _ignore_file(Path(folder) / ".gitignore", Path(folder))
+            if own is not None:
+                chain = [*chain, own]
+        ignores = chain if cfg.respect_gitignore else None
+        dirs[:] = [d for d in dirs if not skip(os.path.join(folder, d), True, excludes, ignores)]
+        for d in dirs:
+            chains[os.path.join(folder, d)] = chain
+        for name in names:
+            if name.endswith(".vrscene"):
+                full = os.path.join(folder, name)
+                if os.path.isfile(full) and not skip(full, False, excludes, ignores):
+                    found.append(Path(full))
+    return [str(f) for f in sorted(found)]
+
+
+def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | ConfigResolver | None = None, *,
+               fix: bool = False, unsafe_fixes: bool = False, diff: bool = False, standalone: bool = False) -> LintRun:
     """Lint files and folders as ``vrtool lint`` does; see the module docstring.
 
     ``config`` defaults to ``LintConfig()`` (every rule; no configuration file is looked for, as in
-    :func:`~vrtools.lint.engine.lint_file`). ``fix`` applies the safe fixes (and the unsafe ones
+    :func:`~vrtools.lint.engine.lint_file`); a :class:`LintConfig` lints every file; a
+    :class:`~vrtools.lint.config.ConfigResolver` gives each file its own (``ConfigResolver()``:
+    the nearest configuration file upward, as ``vrtool lint`` does). Every configuration is read
+    before any file is linted, so a bad one (:class:`~vrtools.lint.config.ConfigError`) stops the
+    run before anything is written. ``fix`` applies the safe fixes (and the unsafe ones
     with ``unsafe_fixes``) and writes the changed files with ``Scene.write`` (atomically, one
     transaction per root file); ``diff`` applies them in memory only and records the changes in
     :attr:`LintRun.diffs` (it wins over ``fix``: nothing is written). ``standalone`` checks every
@@ -168,15 +334,17 @@ def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | None = N
     """
     if unsafe_fixes and not (fix or diff):
         raise ValueError("unsafe_fixes goes with fix or diff")
-    cfg = config if config is not None else LintConfig()
-    if standalone and not cfg.standalone:
-        cfg = replace(cfg, standalone=True)
-    inputs = scene_files([paths] if isinstance(paths, (str, os.PathLike)) else paths)
+    if isinstance(config, ConfigResolver):
+        resolver = config if not standalone or config.standalone else config.copy(standalone=True)
+    else:
+        resolver = ConfigResolver(config if config is not None else LintConfig(), standalone=standalone)
+    inputs = scene_files([paths] if isinstance(paths, (str, os.PathLike)) else paths, resolver)
+    configs = {f: resolver.for_file(f) for f in inputs}     # every configuration read before any lint
     results: list[LintResult] = []
     unreadable: list[Unreadable] = []
     for f in inputs:
         try:
-            results.append(lint_file(f, cfg))
+            results.append(lint_file(f, configs[f]))
         except VrsceneError as err:
             unreadable.append(Unreadable(f, err))
     # a file included by another linted file is reported as part of that file
@@ -187,8 +355,12 @@ def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | None = N
     if fix or diff:
         seen: dict[str, str] = {}   # real path -> its new text, of the files fixed (or diffed) so far
         for file_run in files:
-            _fix(file_run, cfg, unsafe_fixes, diff, seen)
-    return LintRun(inputs, files, _unique(f.result for f in files), unreadable, cfg, diff)
+            _fix(file_run, configs[file_run.path], unsafe_fixes, diff, seen)
+    used = list({id(c): c for c in configs.values()}.values())
+    main = resolver.default() if resolver.explicit is not None or not used else used[0]
+    findings = Findings(_unique(f.result for f in files), unreadable,
+                        (d for f in files for d in f.result.scene.documents))
+    return LintRun(inputs, files, findings, unreadable, main, diff, used or [main])
 
 
 def _fix(run: FileRun, cfg: LintConfig, unsafe: bool, diff: bool, seen: dict[str, str]) -> None:
