@@ -7,16 +7,13 @@ import shutil
 from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
 
-from vrtools.cli import main
 
 from .conftest import INVALID, VALID
+from .runner import run_vrtool
 
 
-def run(*args: str) -> tuple[int, str, str]:
-    result = CliRunner().invoke(main, list(args))
-    return result.exit_code, result.stdout, result.stderr
+run = run_vrtool
 
 
 def test_info_text_and_json() -> None:

@@ -8,14 +8,14 @@ from pathlib import Path
 from click.testing import CliRunner
 
 from vrtools.cli import main
+from .runner import run_vrtool
 
 SCENE = ('BitmapBuffer tex {\n  file="Z:\\proj\\tex\\wood.png";\n}\n'
          'GeomMeshFile proxy {\n  file="mesh.vrmesh";\n}\n')
 
 
 def run(*args: str) -> tuple[int, str, str]:
-    r = CliRunner().invoke(main, ["assets", *args])
-    return r.exit_code, r.stdout, r.stderr
+    return run_vrtool("assets", *args)
 
 
 def test_list_missing_and_remap_then_check(tmp_path: Path) -> None:

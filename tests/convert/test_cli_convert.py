@@ -7,19 +7,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 import vrtools
-from vrtools.cli import main
 from vrtools.vray.vrmesh import read_vrmesh
 from vrtools.lint import LintConfig, lint_file
 
 from ..conftest import CORPUS
+from ..runner import run_vrtool
 
 
-def run(*args: str) -> tuple[int, str, str]:
-    r = CliRunner().invoke(main, list(args))
-    return r.exit_code, r.stdout, r.stderr
+run = run_vrtool
 
 
 @pytest.fixture()

@@ -9,18 +9,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 import vrtools
-from vrtools.cli import main
 from vrtools.vray.mesh import MapChannel, TriMesh
 from vrtools.convert.pipeline import frame_file_name
 from vrtools.vray.vrmesh import read_vrmesh, write_vrmesh
+from ..runner import run_vrtool
 
 
-def run(*args: str) -> tuple[int, str, str]:
-    r = CliRunner().invoke(main, [str(a) for a in args])
-    return r.exit_code, r.stdout, r.stderr
+run = run_vrtool
 
 
 def quad_obj(path: Path, *, dx: float = 0.0, material: str | None = None, normals: bool = False,

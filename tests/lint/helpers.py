@@ -22,3 +22,8 @@ def fixed(text: str, code: str, *, unsafe: bool = False, path: str = "t.vrscene"
     result = lint_text(text, LintConfig(select=[code]), path)
     apply_fixes(result, unsafe=unsafe)
     return dumps(result.scene)
+
+
+def static_mesh(name: str = "m", **params: str) -> str:
+    """A ``GeomStaticMesh`` block with the given parameters written as text (for the VR5xx tests)."""
+    return f"GeomStaticMesh {name} {{\n" + "".join(f"  {k}={v};\n" for k, v in params.items()) + "}\n"

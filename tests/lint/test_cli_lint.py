@@ -3,32 +3,23 @@
 from __future__ import annotations
 
 import json
-import os
 import re
 import shlex
 import subprocess
 import sys
 from pathlib import Path
 
-from click.testing import CliRunner
 
-from vrtools.cli import main
 from vrtools.lint.report import rules_markdown
 
 from ..conftest import REPO, VALID
+from ..runner import run_vrtool
 
 BAD = "RenderView v {\n  fov=\"x\";\n}\nSettingsRaycaster s {\n  embreeUse=0;\n}\n"
 
 
 def run(*args: str, cwd: Path | None = None) -> tuple[int, str, str]:
-    old = os.getcwd()
-    if cwd:
-        os.chdir(cwd)
-    try:
-        r = CliRunner().invoke(main, ["lint", *args])
-    finally:
-        os.chdir(old)
-    return r.exit_code, r.stdout, r.stderr
+    return run_vrtool("lint", *args, cwd=cwd)
 
 
 def test_text_output_and_exit_codes(tmp_path: Path) -> None:

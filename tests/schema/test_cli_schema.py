@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import json
 
-from click.testing import CliRunner
 
-from vrtools.cli import main
+from ..runner import run_vrtool
 
 
 def run(*args: str) -> tuple[int, str, str]:
-    r = CliRunner().invoke(main, ["schema", *args])
-    return r.exit_code, r.stdout, r.stderr
+    return run_vrtool("schema", *args)
 
 
 def test_plugin_listing_shows_types_defaults_enums_ranges_units() -> None:

@@ -8,13 +8,10 @@ from vrtools.diagnostics import Severity
 from vrtools.parse.writer import format_value
 
 from ..helpers import lint, where
+from ..helpers import static_mesh as mesh
 
 VERTS = "ListVector(Vector(0,0,0),Vector(1,0,0),Vector(0,1,0),Vector(1,1,0))"
 UVW = "ListVector(Vector(0,0,0),Vector(1,0,0),Vector(0,1,0))"
-
-
-def mesh(name: str = "m", **params: str) -> str:
-    return f"GeomStaticMesh {name} {{\n" + "".join(f"  {k}={v};\n" for k, v in params.items()) + "}\n"
 
 
 def test_reports_the_first_bad_index_of_each_list() -> None:

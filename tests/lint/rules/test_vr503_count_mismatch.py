@@ -8,14 +8,11 @@ from vrtools.diagnostics import Severity
 from vrtools.parse.writer import format_value
 
 from ..helpers import lint, where
+from ..helpers import static_mesh as mesh
 
 VERTS = "ListVector(Vector(0,0,0),Vector(1,0,0),Vector(0,1,0),Vector(1,1,0))"
 UVW = "ListVector(Vector(0,0,0),Vector(1,0,0),Vector(0,1,0))"
 FACES = "ListInt(0,1,2,2,1,3)"
-
-
-def mesh(name: str = "m", **params: str) -> str:
-    return f"GeomStaticMesh {name} {{\n" + "".join(f"  {k}={v};\n" for k, v in params.items()) + "}\n"
 
 
 def test_reports_each_mismatch() -> None:

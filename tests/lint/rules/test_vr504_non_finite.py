@@ -8,16 +8,13 @@ from vrtools.diagnostics import Severity
 from vrtools.parse import codecs
 
 from ..helpers import lint, where
+from ..helpers import static_mesh as mesh
 
 NAN, INF, NEG_INF, ONE, ZERO = "0000C07F", "0000807F", "000080FF", "0000803F", "00000000"
 
 
 def hex_vectors(*components: str) -> str:
     return f'ListVectorHex("{"".join(components)}")'
-
-
-def mesh(name: str = "m", **params: str) -> str:
-    return f"GeomStaticMesh {name} {{\n" + "".join(f"  {k}={v};\n" for k, v in params.items()) + "}\n"
 
 
 def test_reports_count_and_first_index() -> None:

@@ -10,14 +10,11 @@ from vrtools.lint.rules.vr505_degenerate_triangles import degenerate
 from vrtools.parse.writer import format_value
 
 from ..helpers import lint, where
+from ..helpers import static_mesh as mesh
 
 # a unit square (0-3), a point on its bottom edge (4) and one a hair above it (5)
 VERTS = ("ListVector(Vector(0,0,0),Vector(1,0,0),Vector(0,1,0),Vector(1,1,0),Vector(0.5,0,0),"
          "Vector(0.5,0.001,0))")
-
-
-def mesh(name: str = "m", **params: str) -> str:
-    return f"GeomStaticMesh {name} {{\n" + "".join(f"  {k}={v};\n" for k, v in params.items()) + "}\n"
 
 
 def test_repeated_vertices_and_collinear_points() -> None:
