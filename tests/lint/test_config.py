@@ -4,30 +4,22 @@ always linted, and clear errors for wrong types and absurd nesting."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
-from click.testing import CliRunner
 
-from vrtools.cli import main
 from vrtools.lint import ConfigError, LintConfig, lint_paths
 from vrtools.lint import config as lint_config
 from vrtools.lint.config import ConfigResolver
 from vrtools.lint.run import scene_files
+from ..runner import run_vrtool
 
 BAD = "RenderView v {\n  fov=\"x\";\n  colour=1;\n}\n"      # VR103 wrong-type, VR102 unknown-parameter
 LEGACY = "SettingsImageSampler s {\n  dmc_show_samples=0;\n}\n"   # VR108 not-in-facts
 
 
 def cli(*args: str, cwd: Path) -> tuple[int, str, str]:
-    old = os.getcwd()
-    os.chdir(cwd)
-    try:
-        r = CliRunner().invoke(main, ["lint", *args])
-    finally:
-        os.chdir(old)
-    return r.exit_code, r.stdout, r.stderr
+    return run_vrtool("lint", *args, cwd=cwd)
 
 
 def write(root: Path, files: dict[str, str]) -> Path:

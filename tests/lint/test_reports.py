@@ -5,21 +5,19 @@ statistics as JSON; docs/rules.md anchors."""
 from __future__ import annotations
 
 import json
-import os
 import re
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 import pytest
-from click.testing import CliRunner
 
-from vrtools.cli import main
 from vrtools.diagnostics import Diagnostic, Severity, SourceLoc
 from vrtools.lint import RULES, LintConfig, lint_paths
 from vrtools.lint import report
 from vrtools.lint.report import artifact_location, as_json, rule_url, sarif, statistics_json
 
 from ..conftest import REPO
+from ..runner import run_vrtool
 
 BAD = "RenderView v {\n  fov=\"x\";\n}\nSettingsRaycaster s {\n  embreeUse=0;\n}\n"
 CFG = LintConfig(select=["VR103", "VR309"])
@@ -29,13 +27,7 @@ URI_CHARS = re.compile(r"^(?:[A-Za-z0-9\-._~:/?#\[\]@!$&'()*+,;=]|%[0-9A-Fa-f]{2
 
 
 def cli(*args: str, cwd: Path) -> tuple[int, str, str]:
-    old = os.getcwd()
-    os.chdir(cwd)
-    try:
-        r = CliRunner().invoke(main, ["lint", *args])
-    finally:
-        os.chdir(old)
-    return r.exit_code, r.stdout, r.stderr
+    return run_vrtool("lint", *args, cwd=cwd)
 
 
 def tree(tmp_path: Path) -> Path:

@@ -4,13 +4,10 @@ included files, de-duplication, unreadable inputs, conflicts, --standalone, exit
 from __future__ import annotations
 
 import json
-import os
 import shutil
 from pathlib import Path
 
-from click.testing import CliRunner
 
-from vrtools.cli import main
 from vrtools.diagnostics import Severity
 from vrtools.lint import RULES, LintConfig, LintRun, Rule, lint_file, lint_paths
 from vrtools.lint import config as lint_config
@@ -19,6 +16,7 @@ from vrtools.lint.context import LintContext
 from vrtools.lint.report import as_json
 
 from ..conftest import VALID
+from ..runner import run_vrtool
 
 SHARED = "SettingsRaycaster s {\n  embreeUse=0;\n}\n"          # VR309, a safe fix
 ROOT_A = '#include "shared.vrscene"\nRenderView v {\n  fov="x";\n}\n'    # VR103
@@ -37,13 +35,7 @@ def make_tree(root: Path) -> Path:
 
 
 def cli(*args: str, cwd: Path) -> tuple[int, str, str]:
-    old = os.getcwd()
-    os.chdir(cwd)
-    try:
-        r = CliRunner().invoke(main, ["lint", *args])
-    finally:
-        os.chdir(old)
-    return r.exit_code, r.stdout, r.stderr
+    return run_vrtool("lint", *args, cwd=cwd)
 
 
 def config(root: Path) -> LintConfig:
