@@ -96,11 +96,39 @@ def child_peak(code: str) -> float:
                + code) - base
 
 
+def one_polygon(n: int) -> list[tuple]:
+    """One OBJ face of ``n`` corners on a circle (the case mapbox-earcut alone is quadratic on:
+    300k corners took 89 s), read and triangulated end to end, against one of n/10 corners: the
+    ratio of the two times shows the growth (10x for linear, ~11x for n log n, 100x quadratic)."""
+    from vrtools.convert.readers.obj import read_obj
+    from vrtools.convert.triangulate import triangulate
+
+    def timed(m: int) -> float:
+        t = np.linspace(0.0, 2.0 * np.pi, m, endpoint=False)
+        path = os.path.join(DATA, f"polygon_{m}.obj")
+        with open(path, "w") as fh:
+            fh.write("".join(f"v {x:.9g} {y:.9g} 0\n" for x, y in zip(np.cos(t), np.sin(t))))
+            fh.write("f " + " ".join(map(str, range(1, m + 1))) + "\n")
+        t0 = time.perf_counter()
+        tri, _ = triangulate(read_obj(path))
+        dt = time.perf_counter() - t0
+        assert tri.triangle_count > 0.9 * (m - 2)   # at 1e6 corners some float32 triples are collinear
+        return dt
+
+    small, big = timed(n // 10), timed(n)
+    return [(f"one {n}-corner OBJ polygon, read + triangulated", f"{big:.3f} s",
+             f"{big / small:.1f}x the {n // 10}-corner one ({small:.3f} s)", "< 5 s, ratio ~10-14x",
+             big < 5 and big / small < 20)]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--triangles", type=int, default=1_000_000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--polygon", type=int, default=1_000_000,
+                    help="corners of the one-polygon OBJ (a circle) timed against a tenth of it (0: skip)")
     args = ap.parse_args(argv)
+    polygon_rows = one_polygon(args.polygon) if args.polygon else []
     paths = write_inputs(args.triangles)
     import trimesh
     from vrtools.convert.pipeline import ConvertOptions, convert
@@ -133,6 +161,7 @@ def main(argv: list[str] | None = None) -> int:
          f"{os.path.getsize(out) / os.path.getsize(paths['glb']):.2f}x the GLB "
          f"({os.path.getsize(paths['glb']) / 1e6:.1f} MB)", "", None),
     ]
+    rows += polygon_rows
     print(f"mesh: {tri_count} triangles, {len(mesh.positions)} vertices, UVs and normals")
     print("| measurement | value | vs anchor | target | result |")
     print("|---|---|---|---|---|")

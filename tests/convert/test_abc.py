@@ -432,8 +432,12 @@ def test_bad_topology(tmp_path):
         read_abc(W.write_archive(tmp_path / "b.abc", [bad_counts]))
     short_uv = cube()
     short_uv.props[0].props[4] = W.geom_param("uv", np.zeros((5, 2)), "vtx")
+    short = W.write_archive(tmp_path / "c.abc", [short_uv])
     with pytest.raises(MeshError, match="vertex parameter has 5 values for 8 points"):
-        read_abc(W.write_archive(tmp_path / "c.abc", [short_uv]))
+        read_abc(short, notes=Notes(strict=True))
+    notes = Notes()                                  # without --strict: the UVs are dropped, with a note
+    assert read_abc(short, notes=notes)[0].channels == []
+    assert notes.repairs == 1 and "the parameter is dropped" in notes.messages[-1]
 
 
 def test_truncated_and_corrupted_files_raise_mesh_errors(tmp_path):

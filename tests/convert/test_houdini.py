@@ -263,7 +263,8 @@ def test_mixed_sizes_nvertices_short_keys_and_degenerate_polygons(tmp_path: Path
     m = read_houdini(write(tmp_path, "m.geo", d), notes=notes)
     np.testing.assert_array_equal(m.face_sizes, [3, 4])
     np.testing.assert_array_equal(m.corners, [0, 2, 1, 0, 3, 2, 1])
-    assert any("dropped 2 polygon(s) with fewer than 3 vertices" in n for n in notes.messages)
+    assert any("2 polygon(s) with fewer than 3 vertices: dropped" in n for n in notes.messages)
+    assert notes.repairs == 1
     d2 = doc(pts, [poly_run([3]), poly_run([2, 4], start=3), poly_run([1], start=9)], refs)
     m2 = read_houdini(write(tmp_path, "m2.geo", d2))
     np.testing.assert_array_equal(m2.corners, m.corners)

@@ -244,7 +244,7 @@ def test_broken_mtl_is_a_note_not_an_error(tmp_path: Path) -> None:
 
 def error_of(tmp_path: Path, text: str) -> MeshError:
     with pytest.raises(MeshError) as exc:
-        read_obj(write(tmp_path, text))
+        read_obj(write(tmp_path, text), notes=Notes(strict=True))   # dirty data too: --strict refuses it
     return exc.value
 
 
@@ -260,7 +260,7 @@ def error_of(tmp_path: Path, text: str) -> MeshError:
     (SQUARE + "f 1 2 3\nf 1 2 3.5\n", 6, ["malformed face"]),
     (SQUARE + "f 1 2 3\nf 1 - 3\n", 6, ["malformed face"]),
     (SQUARE + "f 1/x/1 2 3\n", 5, ["malformed face"]),
-    (SQUARE + "f 1 2\n", 5, ["2 corners", "at least 3"]),
+    (SQUARE + "f 1 2\n", 5, ["2 corners", "fewer than 3"]),
     (SQUARE + "f 1 2 3\nf 1 /2 3\n", 6, ["'/' must follow"]),
     (SQUARE + "f 1///2 2 3\n", 5, ["'/' must follow"]),
     (SQUARE + "f 1 2 3 / 4\n", 5, ["'/' must follow"]),
@@ -583,7 +583,7 @@ def test_fuzzed_files_read_as_the_plain_reader_reads_them(tmp_path: Path) -> Non
         except ValueError:
             want = None
         try:
-            m = read_obj(path)
+            m = read_obj(path, notes=Notes(strict=True))     # the plain reader refuses what gets repaired
         except MeshError:
             assert want is None, (data, "read_obj refused a file the plain reader reads")
             refused += 1

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from vrtools.convert.codes import Notes
 from vrtools.vray.mesh import MeshError
 from vrtools.convert.readers.obj import ObjFile, load_obj
 
@@ -124,14 +125,14 @@ def test_errors_in_a_later_piece_name_the_file_line(tmp_path: Path, text: str, l
         assert load_obj(path, chunk_bytes=16).mesh.corners[:3].tolist() == [0, 1, 2]
         return
     with pytest.raises(MeshError) as whole:
-        load_obj(path, chunk_bytes=WHOLE)
+        load_obj(path, chunk_bytes=WHOLE, notes=Notes(strict=True))   # repairs are errors here
     err = whole.value
     assert err.line == line and str(err).startswith(f"{path}:{line}: "), str(err)
     for w in words:
         assert w in err.message, str(err)
     for size in (1, 16, 100, 500):
         with pytest.raises(MeshError) as piece:
-            load_obj(path, chunk_bytes=size)
+            load_obj(path, chunk_bytes=size, notes=Notes(strict=True))
         assert str(piece.value) == str(err)
 
 

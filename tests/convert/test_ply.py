@@ -243,7 +243,7 @@ def test_corpus_tri() -> None:
 
 def error_of(tmp_path: Path, data: bytes) -> MeshError:
     with pytest.raises(MeshError) as exc:
-        read_ply(write(tmp_path, data))
+        read_ply(write(tmp_path, data), notes=Notes(strict=True))   # dirty data too: --strict refuses it
     return exc.value
 
 
@@ -278,7 +278,7 @@ VERTS = "0 0 0\n1 0 0\n0 1 0\n"
     (VERTS + "3 0 1 2\n3 0 1 3\n", None, ["face 1", "vertex 3", "3 vertices"]),
     (VERTS + "3 0 1 2\n3 0 -1 2\n", None, ["vertex -1"]),
     ("0 0 0\n1 x 0\n0 1 0\n3 0 1 2\n3 0 1 2\n", 11, ["record 1", "expected numbers"]),
-    (VERTS + "3 0 1 2\n3 0 1 2.5\n", 14, ["record 1", "expected integers"]),
+    (VERTS + "3 0 1 2\n3 0 1 2.5\n", 14, ["record 1", "must be an integer"]),
     ("0 0 0\n1 0\n0 1 0\n3 0 1 2\n3 0 1 2\n", 11, ["'z' is missing"]),
     ("0 0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 2\n", 10, ["4 values", "expected 3"]),
     (VERTS + "3 0 1 2\n4 0 1 2\n", 14, ["has 4 values"]),

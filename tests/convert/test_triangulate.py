@@ -181,3 +181,40 @@ def test_polygon_with_a_hole(hole_winding: int) -> None:
     centroids = pts[tris].mean(axis=1)
     inside_hole = (centroids[:, 0] > 1) & (centroids[:, 0] < 3) & (centroids[:, 1] > 1) & (centroids[:, 1] < 3)
     assert not inside_hole.any()
+
+
+def _ring(n: int, wobble: float = 0.0, lobes: int = 0):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    r = 1 + wobble * np.sin(lobes * t)
+    return np.stack([r * np.cos(t), r * np.sin(t)], axis=1)
+
+
+def _area2(flat, tris):
+    a, b, c = flat[tris[:, 0]], flat[tris[:, 1]], flat[tris[:, 2]]
+    return ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+
+
+@pytest.mark.parametrize("wobble, lobes", [(0.0, 0), (0.3, 7)])
+def test_a_big_polygon_is_cut_into_small_pieces_before_ear_clipping(wobble, lobes):
+    """The work is counted, not timed: ear clipping is quadratic in a piece's corners, and the
+    pieces' squares add up to O(n * LARGE_POLYGON), not O(n^2) (bench/convert.py --polygon times it)."""
+    from vrtools.convert.triangulate import LARGE_POLYGON, split_triangulate
+    flat = _ring(20_000, wobble, lobes)
+    pieces: list[int] = []
+    tris = split_triangulate(flat, pieces)
+    assert sum(p * p for p in pieces) <= 4 * LARGE_POLYGON * len(flat)
+    assert sum(pieces) < 2 * len(flat) * 1.1
+    assert len(tris) == len(flat) - 2
+    x, y = flat[:, 0], flat[:, 1]
+    polygon = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    assert (_area2(flat, tris) > 0).all()                      # counter-clockwise, none flipped
+    assert 0.5 * _area2(flat, tris).sum() == pytest.approx(polygon, rel=1e-9)
+
+
+def test_one_big_polygon_through_triangulate():
+    flat = _ring(5000, 0.2, 9)
+    n = len(flat)
+    mesh = MeshData(np.hstack([flat, np.zeros((n, 1))]).astype(np.float32), np.array([n], np.int32),
+                    np.arange(n, dtype=np.int32))
+    tri, report = triangulate(mesh)
+    assert tri.triangle_count == n - 2 and report.ngons == 1 and report.degenerate == 0

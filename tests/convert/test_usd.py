@@ -115,7 +115,10 @@ def test_primvar_count_mismatch(tmp_path):
     primvar(mesh, "st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying, [(0, 0)] * 6)
     stage.Save()
     with pytest.raises(MeshError, match="/m: primvar st: faceVarying primvar has 6 values for 7 face-vertices"):
-        read_usd(path)
+        read_usd(path, notes=Notes(strict=True))
+    notes = Notes()                                  # without --strict: the primvar is dropped, with a note
+    assert read_usd(path, notes=notes)[0].channels == []
+    assert notes.repairs == 1 and "the primvar is dropped" in notes.messages[-1]
 
 
 def test_primvar_index_out_of_range(tmp_path):
@@ -125,7 +128,10 @@ def test_primvar_index_out_of_range(tmp_path):
             [0, 1, 0, 1, 0, 1, 2])
     stage.Save()
     with pytest.raises(MeshError, match="primvar st: indices: entry 6 is 2, but there are 2 values"):
-        read_usd(path)
+        read_usd(path, notes=Notes(strict=True))
+    notes = Notes()
+    assert read_usd(path, notes=notes)[0].channels == []
+    assert notes.repairs == 1
 
 
 def test_normals_primvar_preferred_over_attribute(tmp_path):
@@ -397,7 +403,9 @@ def test_degenerate_faces_dropped_with_a_note(tmp_path):
     np.testing.assert_array_equal(m.face_sizes, [4, 3])
     np.testing.assert_array_equal(m.corners, INDICES)
     np.testing.assert_array_equal(m.channels[0].corners, [0, 1, 2, 3, 6, 7, 8])
-    assert any("1 faces with fewer than 3 corners dropped" in n for n in notes.messages)
+    assert any("/m: 1 face(s) with fewer than 3 corners: dropped" in n for n in notes.messages)
+    with pytest.raises(MeshError, match="--strict"):
+        read_usd(path, notes=Notes(strict=True))
 
 
 def test_empty_stage(tmp_path):

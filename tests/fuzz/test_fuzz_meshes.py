@@ -54,6 +54,8 @@ SEEDS = {".obj": [OBJ], ".ply": [PLY_ASCII, PLY_BINARY], ".glb": [_glb()], ".vrm
 
 
 def _check(suffix: str, data: bytes) -> None:
+    """To .vrmesh repairing dirty data, and to GLB (the own writer) under --strict: exit 0 or 2,
+    nothing half-written, and --strict never accepts what the default refuses."""
     with tempfile.TemporaryDirectory() as tmp:
         src = write(Path(tmp), "in" + suffix, data)
         out = Path(tmp) / "out.vrmesh"
@@ -61,8 +63,14 @@ def _check(suffix: str, data: bytes) -> None:
         assert_clean_exit(r, f"convert {suffix}", frozenset({0, 2}))
         if r.exit_code != 0:
             assert not out.exists(), "a failed conversion left an output file"
-        assert sorted(p.name for p in Path(tmp).iterdir()) in (["in" + suffix], ["in" + suffix, "out.vrmesh"]), \
-            "a temporary file was left behind"
+        strict = Path(tmp) / "strict.glb"
+        rs = run_cli("convert", "-q", "--strict", str(src), str(strict))
+        assert_clean_exit(rs, f"convert --strict {suffix}", frozenset({0, 2}))
+        assert rs.exit_code != 0 or r.exit_code == 0, "--strict accepted what the default refused"
+        if rs.exit_code != 0:
+            assert not strict.exists(), "a failed conversion left an output file"
+        left = sorted(p.name for p in Path(tmp).iterdir() if p.name not in ("out.vrmesh", "strict.glb"))
+        assert left == ["in" + suffix], "a temporary file was left behind"
 
 
 @FUZZ

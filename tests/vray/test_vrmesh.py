@@ -633,8 +633,8 @@ def test_writer_refuses_bad_options(tmp_path: Path) -> None:
         write_vrmesh(tmp_path / "x.vrmesh", [])
     with pytest.raises(MeshError, match="faces_per_voxel is 0"):
         write_vrmesh(tmp_path / "x.vrmesh", [one_triangle()], faces_per_voxel=0)
-    with pytest.raises(MeshError, match="unknown preview type 'clustering'"):
-        write_vrmesh(tmp_path / "x.vrmesh", [one_triangle()], preview_type="clustering")
+    with pytest.raises(MeshError, match="unknown preview type 'quadric'"):
+        write_vrmesh(tmp_path / "x.vrmesh", [one_triangle()], preview_type="quadric")
 
 
 # ------------------------------------------------------------------------------------- bad input

@@ -33,6 +33,13 @@ are never reused (a retired one stays retired):
 - ``VRC13 frames``: which frames and inputs make the output (key times of a .vrscene, merged
   inputs, frames appended to an existing .vrmesh).
 - ``VRC14 first-frame-only``: the output format holds one frame; the others are not written.
+- ``VRC15 repaired``: dirty input with one obvious repair was repaired (an attribute whose indices
+  are out of range dropped, faces with fewer than 3 corners dropped, non-finite colours, UVs or
+  velocities set to 0, non-finite normals dropped, values beyond a PLY header's properties
+  ignored). Each note names the file, the first line (where there is one) and the count.
+  ``--strict`` (``Notes(strict=True)``) makes every repair a :class:`MeshError` instead: nothing
+  is written. What has no honest repair (non-finite positions a face uses, vertex indices past
+  the vertex count, a truncated binary file) is an error in both modes.
 """
 
 from __future__ import annotations
@@ -57,12 +64,13 @@ OPTION_WITHOUT_EFFECT = Code("VRC11", "option-without-effect", Severity.WARNING)
 NO_UVS = Code("VRC12", "no-uvs", Severity.INFO)
 FRAMES = Code("VRC13", "frames", Severity.INFO)
 FIRST_FRAME_ONLY = Code("VRC14", "first-frame-only", Severity.WARNING)
+REPAIRED = Code("VRC15", "repaired", Severity.WARNING)
 CODES = [SKIPPED_GEOMETRY, SKIPPED_DATA, DROPPED_FACES, FILLED_IN, UNUSED_DATA, SIMPLIFIED, ASSUMED, HIDDEN_SKIPPED,
-         MATERIAL_LIBRARY, PROCESSED, OPTION_WITHOUT_EFFECT, NO_UVS, FRAMES, FIRST_FRAME_ONLY]
+         MATERIAL_LIBRARY, PROCESSED, OPTION_WITHOUT_EFFECT, NO_UVS, FRAMES, FIRST_FRAME_ONLY, REPAIRED]
 
 __all__ = ["ASSUMED", "CODES", "DROPPED_FACES", "FILLED_IN", "FIRST_FRAME_ONLY", "FRAMES", "HIDDEN_SKIPPED",
-           "MATERIAL_LIBRARY", "NO_UVS", "OPTION_WITHOUT_EFFECT", "PROCESSED", "SIMPLIFIED", "SKIPPED_DATA",
-           "SKIPPED_GEOMETRY", "UNUSED_DATA", "Notes", "file_loc"]
+           "MATERIAL_LIBRARY", "NO_UVS", "OPTION_WITHOUT_EFFECT", "PROCESSED", "REPAIRED", "SIMPLIFIED",
+           "SKIPPED_DATA", "SKIPPED_GEOMETRY", "UNUSED_DATA", "Notes", "file_loc"]
 
 
 def file_loc(path: str | None, line: int | None = None) -> SourceLoc | None:
@@ -78,13 +86,35 @@ class Notes:
     One collector goes down a conversion; a reader makes its own for the file it reads with
     ``Notes(into=notes, path=file, log=log)``: its notes point at that file, are logged (INFO,
     ``file: message``) and also go to ``into``. With ``once`` a message already noted here is not
-    noted again (a reader that reads every frame notes a thing once per file)."""
+    noted again (a reader that reads every frame notes a thing once per file).
+
+    Repairs (:meth:`repair`, code VRC15) are counted in ``repairs``; with ``strict`` (here or on
+    any collector it passes notes ``into``) a repair raises :class:`MeshError` naming the file and
+    line instead, so that nothing is written."""
 
     def __init__(self, into: Notes | None = None, *, path: str | None = None,
-                 log: logging.Logger | None = None, once: bool = False) -> None:
+                 log: logging.Logger | None = None, once: bool = False, strict: bool = False) -> None:
         self.diagnostics: list[Diagnostic] = []
         self.into, self.path, self.log, self.once = into, path, log, once
+        self._strict = strict
+        self.repairs = 0
         self._seen: set[str] = set()
+
+    @property
+    def strict(self) -> bool:
+        """Whether a repair is an error here (this collector's flag, or the one it reports to)."""
+        return self._strict or (self.into is not None and self.into.strict)
+
+    def repair(self, problem: str, action: str, line: int | None = None, *, loc: SourceLoc | None = None) -> None:
+        """Note a repair of dirty input (VRC15), ``"<problem>: <action>"``, at ``line`` of this
+        collector's file; under ``--strict`` raise ``MeshError`` saying the problem instead."""
+        if self.strict:
+            from ..vray.mesh import MeshError
+            text = f"{problem} (--strict refuses dirty input; without it: {action})"
+            if loc is not None:
+                raise MeshError(text, loc.path or self.path, loc.line or None)
+            raise MeshError(text, self.path, line or None)
+        self.add(REPAIRED, f"{problem}: {action}", line, loc=loc)
 
     def add(self, code: Code, message: str, line: int | None = None, *, loc: SourceLoc | None = None) -> None:
         """Note ``message`` under ``code``, at ``loc``, else at ``line`` of this collector's file."""
@@ -101,6 +131,8 @@ class Notes:
         if self.log is not None:
             self.log.info("%s: %s", self.path, diagnostic.message)
         self.diagnostics.append(diagnostic)
+        if diagnostic.code == REPAIRED.code:
+            self.repairs += 1
         if self.into is not None:
             self.into.report(diagnostic)
 

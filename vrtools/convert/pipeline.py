@@ -65,6 +65,8 @@ class ConvertOptions:
     frame: int = 1                          # -frame: the number of the first of those files
     vrscene_frames: tuple[float, float] | None = None   # -vrsceneFrames a-b: one frame per key time
     whole_scene: bool = False               # -vrsceneWholeScene: every Node's mesh, baked, merged
+    strict: bool = False                    # every repair of dirty input is an error instead
+    velocity: str | None = None             # -velocityAttrName: Houdini point / PLY vertex attribute
 
 
 @dataclass
@@ -79,13 +81,30 @@ class ConvertResult:
     voxels: int | None = None
     bytes: int = 0
     notes: list[Diagnostic] = field(default_factory=list)   # VRC codes (vrtools.convert.codes)
+    files: list[str] = field(default_factory=list)          # every file written (OBJ: and its .mtl)
+
+    @property
+    def repairs(self) -> int:
+        """How many repairs of dirty input were made (VRC15 notes)."""
+        return sum(1 for d in self.notes if d.code == C.REPAIRED.code)
 
     def summary(self) -> str:
         vox = f", {self.voxels} voxels" if self.voxels is not None else ""
         frames = f"{self.frames} frames, " if self.frames > 1 else ""
+        fixed = f", {self.repairs} repair{'s' if self.repairs != 1 else ''} of dirty input" if self.repairs else ""
         return (f"{self.output}: {frames}{self.triangles} triangles, {self.vertices} vertices{vox}, "
                 f"{self.map_channels} map channels, {self.materials} materials, "
-                f"{self.bytes / 1e6:.2f} MB in {self.seconds:.2f} s")
+                f"{self.bytes / 1e6:.2f} MB in {self.seconds:.2f} s{fixed}")
+
+    def to_dict(self) -> dict:
+        """The result as JSON-ready data (``vrtool convert --output-format json``)."""
+        return {"output": self.output, "files": self.files or [self.output], "frames": self.frames,
+                "triangles": self.triangles, "vertices": self.vertices, "voxels": self.voxels,
+                "map_channels": self.map_channels, "materials": self.materials, "bytes": self.bytes,
+                "seconds": round(self.seconds, 3), "repairs": self.repairs,
+                "notes": [{"code": d.code, "name": d.name, "severity": d.severity.value, "message": d.message,
+                           "file": d.loc.path if d.loc else None, "line": (d.loc.line or None) if d.loc else None}
+                          for d in self.notes]}
 
 
 def read_meshes(path: str, options: ConvertOptions | None = None,
@@ -94,9 +113,14 @@ def read_meshes(path: str, options: ConvertOptions | None = None,
     """Frames of meshes from one file: ``[[mesh, ...], ...]`` (one frame unless animated: USD time
     samples, a multi-frame .vrmesh, a .vrscene with ``vrscene_frames``).
     ``progress(bytes_read, file_size)`` follows the reading where the reader reports it (OBJ);
-    what the Houdini, Alembic and .vrscene readers skip goes to ``notes``."""
+    every reader's notes (what it skipped, assumed, repaired) go to ``notes`` (a new collector,
+    strict with ``options.strict``, when None). A folder, FIFO or device is refused unread."""
     o = options or ConvertOptions()
     ext = Path(path).suffix.lower()
+    if notes is None:
+        notes = Notes(strict=o.strict)
+    from ..vray.mesh import check_input
+    check_input(path)
     if not os.path.isfile(path):
         raise MeshError("file does not exist", path)
     if ext != ".vrscene" and (o.vrscene_frames is not None or o.whole_scene):
@@ -104,19 +128,23 @@ def read_meshes(path: str, options: ConvertOptions | None = None,
     from .readers.houdini import is_houdini_path
     if is_houdini_path(path):               # .geo .bgeo, gzip (.gz, .bgeogz) and Blosc (.sc) forms
         from .readers.houdini import read_houdini
-        return [[read_houdini(path, notes=notes, **({'fps': o.fps} if o.fps else {}))]]
+        return [[read_houdini(path, notes=notes, velocity=o.velocity or "v",
+                              **({'fps': o.fps} if o.fps else {}))]]
+    if o.velocity and ext != ".ply":
+        notes.add(C.OPTION_WITHOUT_EFFECT, f"--velocity {o.velocity}: read from Houdini and PLY inputs only; "
+                  f"{ext} velocities come from the format's own field", loc=file_loc(path))
     if ext == ".obj":
         from .readers.obj import read_obj
-        return [[read_obj(path, progress=progress)]]
+        return [[read_obj(path, progress=progress, notes=notes)]]
     if ext == ".ply":
         from .readers.ply import read_ply
-        return [[read_ply(path)]]
+        return [[read_ply(path, notes=notes, velocity=o.velocity, fps=o.fps or 24.0)]]
     if ext in (".gltf", ".glb"):
         from .readers.gltf import read_gltf
-        return [read_gltf(path, per_node=o.per_node)]
+        return [read_gltf(path, per_node=o.per_node, notes=notes)]
     if ext in (".usd", ".usda", ".usdc", ".usdz"):
         from .readers.usd import read_usd_frames
-        frames = read_usd_frames(path)
+        frames = read_usd_frames(path, notes=notes)
         return [meshes for _, meshes in frames]
     if ext == ".abc":
         from .readers.abc import read_abc_frames
@@ -164,12 +192,39 @@ def _tri_to_mesh(tri: TriMesh, path: str) -> MeshData:
     """A triangle mesh (from a .vrmesh) as MeshData, so it runs through the same pipeline."""
     from ..vray.mesh import MapChannel
     t = tri.triangle_count
-    return MeshData(tri.positions, np.full(t, 3, np.int32), tri.faces.reshape(-1).astype(np.int32),
-                    normals=tri.normals,
-                    normal_corners=None if tri.normal_faces is None else tri.normal_faces.reshape(-1),
-                    channels=[MapChannel(c.name, c.values, c.corners.reshape(-1), c.kind) for c in tri.channels],
-                    material_ids=tri.material_ids, material_names=list(tri.material_names),
-                    smoothing_groups=tri.smoothing_groups, velocities=tri.velocities,
+    positions, faces = tri.positions, tri.faces.reshape(-1).astype(np.int32)
+    velocities = tri.velocities
+    if len(positions):                  # voxels repeat their border vertices: weld exact duplicates
+        key = positions if velocities is None else np.hstack([positions, velocities])
+        uniq, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        if len(uniq) < len(positions):
+            order = np.argsort(first, kind="stable")          # keep the first-seen order
+            rank = np.empty(len(order), np.int64)
+            rank[order] = np.arange(len(order))
+            keep = first[order]
+            faces = rank[inverse.reshape(-1)][faces].astype(np.int32)
+            positions = positions[keep]
+            velocities = None if velocities is None else velocities[keep]
+
+    def dedupe(values: np.ndarray, corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        uniq, first, inverse = np.unique(values, axis=0, return_index=True, return_inverse=True)
+        if len(uniq) == len(values):
+            return values, corners
+        order = np.argsort(first, kind="stable")
+        rank = np.empty(len(order), np.int64)
+        rank[order] = np.arange(len(order))
+        return values[first[order]], rank[inverse.reshape(-1)][corners].astype(np.int32)
+
+    normals = normal_corners = None
+    if tri.normals is not None and tri.normal_faces is not None:
+        normals, normal_corners = dedupe(tri.normals, tri.normal_faces.reshape(-1))
+    channels = []
+    for c in tri.channels:
+        values, corners = dedupe(c.values, c.corners.reshape(-1))
+        channels.append(MapChannel(c.name, values, corners, c.kind))
+    return MeshData(positions, np.full(t, 3, np.int32), faces, normals=normals, normal_corners=normal_corners,
+                    channels=channels, material_ids=tri.material_ids, material_names=list(tri.material_names),
+                    smoothing_groups=tri.smoothing_groups, velocities=velocities,
                     edge_visibility=tri.edge_visibility, name=tri.name, source=path)
 
 
@@ -180,6 +235,9 @@ def process(mesh: MeshData, o: ConvertOptions, notes: Notes) -> tuple[TriMesh, T
         notes.add(C.PROCESSED, f"units: scaled to {o.meters_per_unit:g} m per unit")
     if o.up is not None and P.set_up_axis(mesh, o.up, o.source_up):
         notes.add(C.PROCESSED, f"up axis: rotated to +{o.up.upper()}")
+    elif o.up is None and mesh.up_axis is not None and mesh.up_axis.upper() != "Z":
+        notes.add(C.PROCESSED, f"up axis: the file is +{mesh.up_axis.upper()} up and is kept as it is (as "
+                  "ply2vrmesh does); --up z turns it +Z up for 3ds Max, Blender and other Z-up scenes")
     if o.flip is not None:
         if o.flip not in P.AXIS_FLIPS:
             raise MeshError(f"unknown flip '{o.flip}': expected {', '.join(sorted(P.AXIS_FLIPS))}", mesh.source)
@@ -311,7 +369,7 @@ def convert(inputs: list[str], output: str, options: ConvertOptions | None = Non
     t0 = time.perf_counter()
     _check_output(inputs, output, o)
     tracker = StageProgress(on_progress, len(inputs))
-    notes = Notes()
+    notes = Notes(strict=o.strict)
     frames = list(iter_frames(inputs, o, notes, progress, tracker))
     if not frames:
         raise MeshError("no mesh found in the input", inputs[0] if inputs else None)
@@ -349,15 +407,22 @@ def write_frames(frames: list[TriMesh], output: str, o: ConvertOptions, inputs: 
             notes.add(C.FIRST_FRAME_ONLY, "a .vrscene gets the first frame only (--one-frame-per-file writes one per "
                       "frame)")
     else:
-        _write_trimesh_file(output, first)
+        from .writers import write_mesh_file
+        diffuse = {m.name: m.base_color for path in inputs for m in source_materials(path)} if ext == ".obj" else None
+        written = write_mesh_file(output, first, diffuse=diffuse)
         if len(frames) > 1:
             notes.add(C.FIRST_FRAME_ONLY, f"a {ext} gets the first frame only (--one-frame-per-file writes one per "
                       "frame)")
     if tracker is not None and ext != ".vrmesh":
         tracker.write("write", 1, 1)
+    if ext in (".obj", ".ply", ".glb"):
+        files = written
+    else:
+        files = [output]
     return ConvertResult(output, len(frames), first.triangle_count, len(first.positions), len(first.channels),
                          len(set(first.material_ids.tolist())) if first.material_ids is not None else 1,
-                         time.perf_counter() - t0, voxels, os.path.getsize(output), notes.diagnostics)
+                         time.perf_counter() - t0, voxels, sum(os.path.getsize(f) for f in files), notes.diagnostics,
+                         files)
 
 
 def convert_frames_per_file(inputs: list[str], output: str, options: ConvertOptions | None = None,
@@ -370,7 +435,7 @@ def convert_frames_per_file(inputs: list[str], output: str, options: ConvertOpti
     o = options or ConvertOptions()
     _check_output(inputs, output, o)
     tracker = StageProgress(on_progress, len(inputs))
-    notes = Notes()
+    notes = Notes(strict=o.strict)
     results: list[ConvertResult] = []
     written: list[str] = []
     try:
@@ -380,7 +445,7 @@ def convert_frames_per_file(inputs: list[str], output: str, options: ConvertOpti
             _check_output(inputs, name, o)
             results.append(write_frames([tri], name, o, inputs, notes, t0, progress))
             written.append(name)
-            notes = Notes()
+            notes = Notes(strict=o.strict)
             t0 = time.perf_counter()
     except BaseException:
         for name in written:
@@ -407,38 +472,18 @@ def convert_nodes(inputs: list[str], output: str, options: ConvertOptions | None
     results: list[ConvertResult] = []
     seen: set[str] = set()
     for path in inputs:
-        for mesh in read_meshes(path, o)[0]:
+        read_notes = Notes(strict=o.strict)
+        for k, mesh in enumerate(read_meshes(path, o, notes=read_notes)[0]):
             t0 = time.perf_counter()
             stem = safe_name(mesh.name)
             while stem in seen:
                 stem += "_"
             seen.add(stem)
-            notes = Notes()
+            notes = Notes(strict=o.strict)
+            if k == 0:                     # what reading the file noted goes with its first output
+                for d in read_notes:
+                    notes.report(d)
             tri, _ = process(bake_transform(mesh), o, notes)
             results.append(write_frames([tri], str(out.with_name(f"{out.stem}_{stem}{out.suffix}")), o,
                                         [path], notes, t0, progress))
     return results
-
-
-def _write_trimesh_file(path: str, tri: TriMesh) -> None:
-    """OBJ / PLY / GLB through trimesh, so a proxy can be looked at in any viewer."""
-    try:
-        import trimesh
-    except ImportError:  # pragma: no cover
-        raise MeshError("writing OBJ/PLY/GLB needs trimesh: pip install 'vrtools[convert]'", path) from None
-    from .._fsutil import atomic_write_bytes
-    visual = None
-    if tri.channels and tri.channels[0].kind == "uv":
-        # trimesh stores one UV per vertex: split vertices at UV seams by unique (vertex, uv) pairs
-        ch = tri.channels[0]
-        pairs = np.stack([tri.faces.reshape(-1), ch.corners.reshape(-1)], axis=1)
-        uniq, inverse = np.unique(pairs, axis=0, return_inverse=True)
-        positions = tri.positions[uniq[:, 0]]
-        faces = inverse.reshape(-1, 3)
-        visual = trimesh.visual.TextureVisuals(uv=ch.values[uniq[:, 1], :2])
-    else:
-        positions, faces = tri.positions, tri.faces
-    mesh = trimesh.Trimesh(vertices=positions, faces=faces, visual=visual, process=False)
-    fmt = Path(path).suffix.lower().lstrip(".")
-    data = mesh.export(file_type=fmt)
-    atomic_write_bytes(path, data if isinstance(data, bytes) else data.encode("utf-8"))

@@ -88,12 +88,115 @@ def _earcut_rings(rings: list[np.ndarray]) -> np.ndarray | None:
     centred = np.concatenate(rings) - rings[0].mean(axis=0)
     flat = np.stack([centred @ u, centred @ v], axis=1)
     ends = np.cumsum([len(r) for r in rings]).astype(np.uint32)
-    tris = mapbox_earcut.triangulate_float64(flat, ends).reshape(-1, 3).astype(np.int64)
+    if len(rings) == 1 and len(flat) > LARGE_POLYGON:
+        tris = split_triangulate(flat)
+    else:
+        tris = mapbox_earcut.triangulate_float64(flat, ends).reshape(-1, 3).astype(np.int64)
     a, b, c = flat[tris[:, 0]], flat[tris[:, 1]], flat[tris[:, 2]]
     area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
     flip = area < 0
     tris[flip] = tris[flip][:, [0, 2, 1]]
     return tris
+
+
+#: Above this many corners a polygon is cut in two by a diagonal (recursively) before ear clipping:
+#: mapbox-earcut is quadratic on big convex or cocircular rings (300k corners of a circle: 89 s).
+LARGE_POLYGON = 256
+_TRIES = 24                # candidate diagonals tried per cut before the piece is ear-clipped whole
+
+
+def _orient(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Twice the signed area of (a, b, c) for (k, 2) arrays (a or b may be single points)."""
+    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
+
+
+def _in_cone(p: np.ndarray, i: int, j: int) -> bool:
+    """Whether the segment p[i] -> p[j] leaves p[i] into the interior of the counter-clockwise ring
+    (O'Rourke's InCone)."""
+    m = len(p)
+    a, b, a0, a1 = p[i], p[j], p[i - 1], p[(i + 1) % m]
+    area = lambda x, y, z: float((y[0] - x[0]) * (z[1] - x[1]) - (y[1] - x[1]) * (z[0] - x[0]))
+    if area(a, a1, a0) >= 0:                               # a is convex (or flat)
+        return area(a, b, a0) > 0 and area(b, a, a1) > 0
+    return not (area(a, b, a1) >= 0 and area(b, a, a0) >= 0)
+
+
+def _is_diagonal(p: np.ndarray, i: int, j: int) -> bool:
+    """Whether p[i]-p[j] is a diagonal of the simple counter-clockwise ring ``p``: inside at both
+    ends and touching no edge that does not end at i or j (conservatively: a touch or a collinear
+    overlap counts as a crossing)."""
+    if not (_in_cone(p, i, j) and _in_cone(p, j, i)):
+        return False
+    m = len(p)
+    a, b = p[i], p[j]
+    o = _orient(a, b, p)                                  # side of the line a-b of every corner
+    o_next = np.roll(o, -1)                               # edge k: p[k] -> p[k+1]
+    straddle = np.flatnonzero(o * o_next <= 0)            # only these edges can touch the segment
+    c, d = p[straddle], p[(straddle + 1) % m]
+    hit = np.zeros(m, bool)
+    hit[straddle] = _orient(c, d, a[None]) * _orient(c, d, b[None]) <= 0
+    for k in {i, (i - 1) % m, j, (j - 1) % m}:             # edges that end at i or j
+        hit[k] = False
+    return not hit.any()
+
+
+def _candidates(p: np.ndarray):
+    """Corner pairs to try as cuts, best bets first: about half the ring apart, then a third, a
+    quarter, ... (a less even cut still shrinks the piece). Of each span, first the corners nearest
+    the piece's centre in two windows that far apart (they see the most of a star-shaped or jagged
+    piece), then the evenly spaced pair."""
+    m = len(p)
+    yield 0, m // 2                                   # a convex piece: the first try is right
+    centre = p.mean(axis=0)
+    dist = np.einsum("ij,ij->i", p - centre, p - centre)
+    for span in (m // 2, m // 3, m // 4, m // 8, m // 16):
+        w = max(2, span // 2)
+        for k in range(_TRIES // 4):
+            s = (k * m) // (_TRIES // 4)
+            w1 = (s - w // 2 + np.arange(w)) % m
+            w2 = (s + span - w // 2 + np.arange(w)) % m
+            yield int(w1[np.argmin(dist[w1])]), int(w2[np.argmin(dist[w2])])
+            yield s, (s + span) % m
+
+
+def split_triangulate(flat: np.ndarray, pieces: list[int] | None = None) -> np.ndarray:
+    """Triangles (t, 3) of one big simple ring of (n, 2) points, in O(n log n) for the rings met in
+    practice: the ring is cut by a diagonal between corners about half the ring apart (each cut
+    tested in O(n) with NumPy), the halves likewise, until the pieces have at most
+    :data:`LARGE_POLYGON` corners; each is ear-clipped with mapbox-earcut. A piece where no
+    candidate diagonal is found is ear-clipped whole. ``pieces`` gets the size of every piece
+    ear-clipped (to count the work)."""
+    import mapbox_earcut
+    flat = np.asarray(flat, dtype=np.float64)
+    n = len(flat)
+    ring = np.arange(n, dtype=np.int64)
+    if float(_orient(flat[0], flat[1:-1], flat[2:]).sum()) < 0:     # make it counter-clockwise
+        ring = ring[::-1].copy()
+    out: list[np.ndarray] = []
+    stack = [ring]
+    while stack:
+        idx = stack.pop()
+        m = len(idx)
+        cut = None
+        if m > LARGE_POLYGON:
+            p = flat[idx]
+            for i, j in _candidates(p):
+                i, j = min(i, j), max(i, j)
+                if j - i < 2 or j - i > m - 2:
+                    continue
+                if _is_diagonal(p, i, j):
+                    cut = (i, j)
+                    break
+        if cut is None:
+            tris = mapbox_earcut.triangulate_float64(flat[idx], np.array([m], np.uint32)).reshape(-1, 3)
+            out.append(idx[tris.astype(np.int64)])
+            if pieces is not None:
+                pieces.append(m)
+            continue
+        i, j = cut
+        stack.append(idx[i:j + 1])
+        stack.append(np.concatenate([idx[j:], idx[:i + 1]]))
+    return np.concatenate(out) if out else np.zeros((0, 3), np.int64)
 
 
 def _earcut(points3: np.ndarray) -> np.ndarray | None:
@@ -181,15 +284,18 @@ def _corner_table(mesh: MeshData, keep: np.ndarray | None, report: Triangulation
 
 
 def _alive(pos: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Triangles that did not collapse: three distinct vertices and an area above 1e-12 of the
-    bbox's square (in float64, a block at a time so the (T, 3, 3) temporaries stay small)."""
-    lo, hi = pos.min(axis=0).astype(np.float64), pos.max(axis=0).astype(np.float64)
-    scale = float((hi - lo).max()) or 1.0
+    """Triangles that did not collapse: three distinct vertices and a height above 1e-12 of their
+    longest edge (in float64, a block at a time so the (T, 3, 3) temporaries stay small). Relative
+    to the triangle itself, not the bbox: a small real triangle (the slivers of a finely divided
+    circle, a tiny detail of a big scene) stays; collinear corners' rounding noise goes."""
     alive = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 2] != faces[:, 0])
     for lo_ in range(0, faces.shape[0], _CHUNK):
         p = pos[faces[lo_:lo_ + _CHUNK]].astype(np.float64)
-        area2 = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
-        alive[lo_:lo_ + _CHUNK] &= area2 > 1e-12 * scale * scale
+        e1, e2, e3 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 2] - p[:, 1]
+        area2 = np.linalg.norm(np.cross(e1, e2), axis=1)
+        longest = np.maximum(np.maximum(np.einsum("ij,ij->i", e1, e1), np.einsum("ij,ij->i", e2, e2)),
+                             np.einsum("ij,ij->i", e3, e3))
+        alive[lo_:lo_ + _CHUNK] &= area2 > 1e-12 * longest
     return alive
 
 

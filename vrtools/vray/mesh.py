@@ -38,6 +38,10 @@ class MeshError(ValueError):
         super().__init__(message)
         self.message, self.path, self.line = message, path, line
 
+    def __reduce__(self) -> tuple[Any, tuple[str, str | None, int | None]]:
+        # pickled whole (a batch worker's error names the file, not "<mesh>")
+        return (type(self), (self.message, self.path, self.line))
+
     def __str__(self) -> str:
         where = self.path or "<mesh>"
         if self.line is not None:
@@ -45,8 +49,19 @@ class MeshError(ValueError):
         return f"{where}: {self.message}"
 
 
+def check_input(path: Any) -> None:
+    """``MeshError`` naming ``path`` when it is a folder, a FIFO, a device or a socket: refused
+    before it is opened (``/dev/zero`` would fill memory, a FIFO would block forever)."""
+    from .._fsutil import not_a_regular_file
+    why = not_a_regular_file(path)
+    if why is not None:
+        raise MeshError(f"cannot read the file: it {why}", str(path))
+
+
 def read_input(path: Any) -> bytes:
-    """The whole input file, or ``MeshError`` "cannot read the file: <reason>" naming it."""
+    """The whole input file, or ``MeshError`` "cannot read the file: <reason>" naming it (a
+    folder, FIFO or device is refused before it is opened)."""
+    check_input(path)
     try:
         with open(path, "rb") as fh:
             return fh.read()

@@ -50,9 +50,10 @@ from pathlib import Path
 import numpy as np
 
 from ...vray.mesh import MapChannel, MeshError
-from ..codes import ASSUMED, DROPPED_FACES, HIDDEN_SKIPPED, SIMPLIFIED, SKIPPED_DATA, SKIPPED_GEOMETRY, Notes
+from ..codes import ASSUMED, HIDDEN_SKIPPED, SIMPLIFIED, SKIPPED_DATA, SKIPPED_GEOMETRY, Notes
 from ..merge import bake_transform, corner_faces, reverse_winding
 from ..mesh import MeshData, malformed_as_mesh_error
+from ..repair import repair_mesh
 from .abc_archive import FLOAT_PODS, INT_PODS, AbcObject, Archive, PropertyHeader
 from .topology import CornerTopology, check_range
 
@@ -366,8 +367,7 @@ class _Scene:
 
         keep_face = counts >= 3
         if not keep_face.all():
-            self.notes.add(DROPPED_FACES,
-                           f"{path}: {int((~keep_face).sum())} faces with fewer than 3 corners dropped")
+            self.notes.repair(f"{path}: {int((~keep_face).sum())} face(s) with fewer than 3 corners", "dropped")
             if not keep_face.any():
                 return None
             keep = keep_face[face_of]
@@ -385,7 +385,18 @@ class _Scene:
 
     def _param(self, h: PropertyHeader, time: float | None, topo: CornerTopology,
                who: str) -> tuple[np.ndarray, np.ndarray] | None:
-        """A geometry parameter's float values and one index into them per corner."""
+        """A geometry parameter's float values and one index into them per corner; one whose
+        indices or value count do not fit the topology is dropped (a repair note)."""
+        try:
+            return self._param_checked(h, time, topo, who)
+        except MeshError as err:
+            if not any(w in err.message for w in (" indices for ", " values for ", "but there are")):
+                raise
+            self.notes.repair(err.message, "the parameter is dropped")
+            return None
+
+    def _param_checked(self, h: PropertyHeader, time: float | None, topo: CornerTopology,
+                       who: str) -> tuple[np.ndarray, np.ndarray] | None:
         if h.kind == "compound":                      # indexed: .vals + .indices
             c = self.archive.compound(h, who)
             vh, ih = c.get(".vals"), c.get(".indices")
@@ -478,19 +489,10 @@ def _meshes_at(scene: _Scene, time: float | None, per_object: bool) -> list[Mesh
         if not per_object:
             with np.errstate(over="ignore", invalid="ignore"):
                 md = bake_transform(md)
+        repair_mesh(md, scene.notes)
         md.validate()
-        _check_finite(md)
         out.append(md)
     return out
-
-
-def _check_finite(md: MeshData) -> None:
-    """Refuse NaN or infinite normals, UVs and velocities (positions: MeshData.validate)."""
-    arrays = [(md.normals, "normals"), (md.velocities, "velocities")]
-    arrays += [(c.values, f"map channel '{c.name}'") for c in md.channels]
-    for arr, what in arrays:
-        if arr is not None and not np.isfinite(arr).all():
-            raise MeshError(f"{md.name}: {what} have a NaN or infinite value", md.source)
 
 
 @_guard

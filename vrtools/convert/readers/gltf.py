@@ -33,10 +33,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..._fsutil import not_a_regular_file
 from ...vray.mesh import MapChannel, MeshError, read_input
 from ..codes import SIMPLIFIED, SKIPPED_GEOMETRY, Notes
 from ..mesh import MeshData, malformed_as_mesh_error
 from ..merge import bake_transform, merge_meshes
+from ..repair import repair_mesh
 
 log = logging.getLogger(__name__)
 
@@ -57,7 +59,8 @@ _HOW_TO_DECOMPRESS = ("decompress it first, e.g. with glTF-Transform: "
 # JSON of the wrong shape (a string where an object belongs, a missing key) becomes a MeshError
 # rather than a TypeError/KeyError from deep inside the reader
 _structure_errors = malformed_as_mesh_error("malformed glTF structure",
-                                            (TypeError, KeyError, AttributeError, IndexError, ValueError))
+                                            (TypeError, KeyError, AttributeError, IndexError, ValueError,
+                                             RecursionError))
 
 
 @dataclass
@@ -203,6 +206,8 @@ class _Document:
             text = data
         try:
             doc = json.loads(bytes(text).decode("utf-8-sig"))
+        except RecursionError:
+            raise MeshError("the glTF JSON nests too deeply to read", where) from None
         except UnicodeDecodeError as exc:
             raise MeshError(f"the glTF JSON is not UTF-8 (byte {exc.start})", where) from None
         except json.JSONDecodeError as exc:
@@ -232,8 +237,24 @@ class _Document:
         return MeshError(f"the file is {kind}-compressed ({ext}), which this reader does not decode; "
                          + _HOW_TO_DECOMPRESS, self.where)
 
+    def resolve(self, uri: str, who: str) -> Path:
+        """The file a relative URI names, refused when it leaves the asset's folder (``..``, an
+        absolute path, a scheme such as ``file:``) or is not a regular file (a FIFO, a device)."""
+        name = urllib.parse.unquote(uri)
+        parsed = urllib.parse.urlsplit(uri)
+        folder = self.path.parent.resolve()
+        file = (folder / name).resolve()
+        if (parsed.scheme and len(parsed.scheme) > 1) or Path(name).is_absolute() or name.startswith(("/", "\\")) \
+                or not file.is_relative_to(folder):
+            raise MeshError(f"{who}: uri '{uri}' leaves the asset's folder: only files in or below "
+                            f"'{folder}' are read", self.where)
+        why = not_a_regular_file(file)
+        if why is not None:
+            raise MeshError(f"{who}: '{uri}' {why}", self.where)
+        return file
+
     def read_relative(self, uri: str, who: str) -> bytes:
-        file = self.path.parent / urllib.parse.unquote(uri)
+        file = self.resolve(uri, who)
         try:
             return file.read_bytes()
         except OSError as exc:
@@ -514,13 +535,14 @@ class _Document:
             mid = material
         else:
             raise MeshError(f"{where} refers to material {material}, but the file has {n_materials}", self.where)
-        return MeshData(
+        md = MeshData(
             positions=positions, face_sizes=np.full(tris.shape[0], 3, dtype=np.int32), corners=corners,
             normals=normals, normal_corners=None if normals is None else corners, channels=channels,
             material_ids=np.full(tris.shape[0], mid, dtype=np.int32), material_names=list(names),
             meters_per_unit=1.0, up_axis="Y", name=str(self.json["meshes"][mi].get("name") or f"mesh_{mi}"),
             source=self.where,
         )
+        return repair_mesh(md, self.notes, f"{where}: ")
 
     def texture(self, info: object, who: str) -> GltfTexture | None:
         if not isinstance(info, dict) or "index" not in info:

@@ -62,8 +62,9 @@ import numpy as np
 
 from ...diagnostics import Diagnostic
 from ...vray.mesh import MapChannel, MeshError, read_input
-from ..codes import DROPPED_FACES, PROCESSED, SKIPPED_DATA, SKIPPED_GEOMETRY, Notes
+from ..codes import OPTION_WITHOUT_EFFECT, PROCESSED, SKIPPED_DATA, SKIPPED_GEOMETRY, Notes
 from ..mesh import MeshData
+from ..repair import repair_mesh
 from .houdini_json import decode_binary_json, decode_text_json, unwrap
 
 __all__ = ["HOUDINI_SUFFIXES", "HoudiniFile", "decode_binary_json", "is_houdini_path", "load_houdini",
@@ -93,13 +94,14 @@ class HoudiniFile:
 
 
 def read_houdini(path: str | os.PathLike[str], *, fps: float = DEFAULT_FPS,
-                 notes: Notes | None = None) -> MeshData:
-    """The file's closed polygons as one MeshData (see the module docstring)."""
-    return load_houdini(path, fps=fps, notes=notes).mesh
+                 notes: Notes | None = None, velocity: str = "v") -> MeshData:
+    """The file's closed polygons as one MeshData (see the module docstring); ``velocity`` names
+    the point attribute read as velocities (units per second)."""
+    return load_houdini(path, fps=fps, notes=notes, velocity=velocity).mesh
 
 
 def load_houdini(path: str | os.PathLike[str], *, fps: float = DEFAULT_FPS,
-                 notes: Notes | None = None) -> HoudiniFile:
+                 notes: Notes | None = None, velocity: str = "v") -> HoudiniFile:
     """The mesh, the format, the file's version and ``info`` block and notes about skipped data
     (also added to ``notes`` and logged)."""
     where = str(path)
@@ -114,11 +116,13 @@ def load_houdini(path: str | os.PathLike[str], *, fps: float = DEFAULT_FPS,
             geo, fmt = _ClassicReader(data, where).read(), "classic"
         else:
             geo, fmt = _document_geometry(decode_text_json(data, where, trailing=padded), where), "json"
+    except RecursionError:
+        raise MeshError("malformed geometry document: it nests too deeply to read", where) from None
     except (TypeError, ValueError, KeyError, IndexError, AttributeError) as exc:
         if isinstance(exc, MeshError):
             raise
         raise MeshError(f"malformed geometry document: {type(exc).__name__}: {exc}", where) from None
-    mesh = _assemble(geo, where, fps, got)
+    mesh = _assemble(geo, where, fps, got, velocity)
     return HoudiniFile(mesh, fmt + wrapper, geo.fileversion, geo.info, got.diagnostics)
 
 
@@ -600,7 +604,7 @@ class _ClassicReader:
 # --------------------------------------------------------------------------------------------
 # MeshData
 
-def _assemble(geo: _Geometry, where: str, fps: float, notes: Notes) -> MeshData:
+def _assemble(geo: _Geometry, where: str, fps: float, notes: Notes, velocity: str = "v") -> MeshData:
     for kind, n in sorted(geo.skipped_prims.items()):
         notes.add(SKIPPED_GEOMETRY, f"skipped {n} {kind} primitive(s): only closed polygons are read")
     if not geo.faces:
@@ -610,7 +614,7 @@ def _assemble(geo: _Geometry, where: str, fps: float, notes: Notes) -> MeshData:
     verts = np.concatenate([v for _, _, v in geo.faces])
     small = sizes < 3
     if small.any():
-        notes.add(DROPPED_FACES, f"dropped {int(small.sum())} polygon(s) with fewer than 3 vertices")
+        notes.repair(f"{int(small.sum())} polygon(s) with fewer than 3 vertices", "dropped")
         keep = np.repeat(~small, sizes)
         first, verts, sizes = first[~small], verts[keep], sizes[~small]
         if not sizes.size:
@@ -669,10 +673,12 @@ def _assemble(geo: _Geometry, where: str, fps: float, notes: Notes) -> MeshData:
             break
 
     velocities = None
-    v = numeric("point", "v", 3)
+    v = numeric("point", velocity, 3)
     if v is not None:
         velocities = (v[:, :3] / float(fps)).astype(np.float32)
-        notes.add(PROCESSED, f"velocities: point 'v' (units per second) divided by {fps:g} fps")
+        notes.add(PROCESSED, f"velocities: point '{velocity}' (units per second) divided by {fps:g} fps")
+    elif velocity != "v":
+        notes.add(OPTION_WITHOUT_EFFECT, f"--velocity {velocity}: no point attribute '{velocity}' with 3 components")
 
     material_ids, material_names = _materials(attrs, used, first, where)
 
@@ -683,6 +689,7 @@ def _assemble(geo: _Geometry, where: str, fps: float, notes: Notes) -> MeshData:
                     normals=normals, normal_corners=normal_corners, channels=channels,
                     material_ids=material_ids, material_names=material_names, velocities=velocities,
                     up_axis="Y", name=_stem(where), source=where)
+    repair_mesh(mesh, notes)
     mesh.validate()
     return mesh
 

@@ -43,10 +43,16 @@ What is read, and how:
   UTF-8 BOM, leading whitespace, blank lines. ``l``/``p`` elements, free-form geometry and
   unknown statements are skipped with a note.
 
+Repairs (VRC15 notes with the first line and the count; errors under ``--strict``): faces whose
+``vt`` (or ``vn``) indices point past the file's texture coordinates (normals), or at 0, lose
+that attribute (the UVs or normals are dropped); faces with fewer than 3 corners (``f 1// 2//``)
+are dropped; NaN/inf in vertex colours and UVs become 0, in normals drop the normals; a vertex
+with a NaN/inf coordinate that no face uses is set to 0.
+
 Errors are :class:`MeshError` with the file's line number: a malformed number, a wrong count of
-numbers, a malformed corner (``1 /2``, ``1///2``, ``1/2/3/4``), a face with fewer than 3
-corners, an index of 0 or out of range (positive indices may refer to elements defined later in
-the file; negative ones only to those before the face).
+numbers, a malformed corner (``1 /2``, ``1///2``, ``1/2/3/4``), a vertex index of 0 or out of
+range (positive indices may refer to elements defined later in the file; negative ones only to
+those before the face), a face using a vertex with a NaN/inf coordinate.
 """
 
 from __future__ import annotations
@@ -64,9 +70,10 @@ from typing import Any
 import numpy as np
 
 from ...diagnostics import Diagnostic
-from ...vray.mesh import MapChannel, MeshError, read_input
+from ...vray.mesh import MapChannel, MeshError, check_input, read_input
 from ..codes import FILLED_IN, MATERIAL_LIBRARY, SKIPPED_DATA, SKIPPED_GEOMETRY, UNUSED_DATA, Notes, file_loc
 from ..mesh import MeshData
+from ..repair import drop_faces, repair_mesh
 
 __all__ = ["CHUNK_BYTES", "MaterialInfo", "ObjFile", "load_obj", "read_mtl", "read_obj", "read_obj_materials"]
 
@@ -232,10 +239,13 @@ class _Reader:
         self.chunk_vertices: list[int] = []                   # per chunk: v lines, faces, corners
         self.chunk_faces: list[int] = []
         self.chunk_corners: list[int] = []
+        # non-finite values: key -> [count, first file line, [(vertex index, line), ...] (positions)]
+        self.nonfinite: dict[str, list] = {}
 
     # ---- the pieces ------------------------------------------------------------------------
 
     def read(self) -> ObjFile:
+        check_input(self.path)
         try:
             fh = open(self.path, "rb")
         except OSError as exc:
@@ -333,11 +343,12 @@ class _Reader:
         return _Chunk(self, raw[start:end], line, start == 0).line_text(0)
 
     def _check_indices(self, idx: np.ndarray | None, count: int, kind: int, what: str,
-                       face_starts: np.ndarray, face_lines: np.ndarray) -> None:
-        """Every index below ``count`` (the file's number of elements); else the first bad corner's
-        MeshError, as the one-piece parse words it."""
+                       face_starts: np.ndarray, face_lines: np.ndarray) -> tuple[str, int] | None:
+        """None when every index is below ``count`` (the file's number of elements); else the
+        first bad corner's message (as the one-piece parse words it) and line. Vertex indices
+        raise it as a MeshError (no honest repair)."""
         if idx is None or idx.size == 0 or int(idx.max()) < count:
-            return
+            return None
         k = int(np.argmax(idx >= count))
         rec = self.bad[kind].get(k)
         if rec is not None:
@@ -352,7 +363,33 @@ class _Reader:
             why = f"only {before} {_PLURAL[what]} are defined before this line"
         else:
             why = f"the file has {count} {_PLURAL[what]}"
-        raise MeshError(f"face '{text}' refers to {what} {raw}: {why}", self.path, line)
+        message = f"face '{text}' refers to {what} {raw}: {why}"
+        if kind == _V:
+            raise MeshError(message, self.path, line)
+        return message, line
+
+    def _repair_indices(self, idx: np.ndarray | None, count: int, kind: int, what: str, face_starts: np.ndarray,
+                        face_lines: np.ndarray) -> bool:
+        """Whether the vt or vn indices are usable; if not, the repair (the attribute dropped) is
+        noted at the first bad face's line."""
+        bad = self._check_indices(idx, count, kind, what, face_starts, face_lines)
+        if bad is None:
+            return True
+        assert idx is not None
+        n_bad = int(np.count_nonzero(idx >= count))
+        label = "UVs" if kind == _VT else "normals"
+        self.notes.repair(f"{bad[0]} ({n_bad} of {idx.size} face corners refer to missing {_PLURAL[what]})",
+                          f"{label} dropped", bad[1])
+        return False
+
+    def _nonfinite_note(self, key: str, what: str, then: str) -> bool:
+        """Repair note for the non-finite values of ``key`` (if any): whether there were some."""
+        rec = self.nonfinite.get(key)
+        if not rec:
+            return False
+        self.notes.repair(f"{rec[0]} {what} with NaN or infinite components (first on line {rec[1]})", then,
+                          rec[1])
+        return True
 
     def _assemble(self) -> ObjFile:
         if self.n_faces == 0:
@@ -370,9 +407,9 @@ class _Reader:
         nv, nt, nn = self.count[_V], self.count[_VT], self.count[_VN]
         self._check_indices(v, nv, _V, "vertex", face_starts, face_lines)
         t = self._cat("t", corner_rows, -1)
-        self._check_indices(t, nt, _VT, "texture coordinate", face_starts, face_lines)
+        uv_ok = self._repair_indices(t, nt, _VT, "texture coordinate", face_starts, face_lines)
         n = self._cat("n", corner_rows, -1)
-        self._check_indices(n, nn, _VN, "normal", face_starts, face_lines)
+        vn_ok = self._repair_indices(n, nn, _VN, "normal", face_starts, face_lines)
 
         positions = self._cat("pos")
         positions = np.zeros((0, 3), np.float32) if positions is None else positions
@@ -380,6 +417,16 @@ class _Reader:
         if colors is not None and self.no_colour:
             self.notes.add(FILLED_IN, f"{self.no_colour} of {len(colors)} vertices have no colour: given white")
         uvs, normals = self._cat("uv"), self._cat("vn")
+        if not uv_ok:
+            t = uvs = None
+        if not vn_ok:
+            n = normals = None
+        if colors is not None and self._nonfinite_note("col", "vertex colour(s)", "set to 0"):
+            colors = np.nan_to_num(colors, nan=0.0, posinf=0.0, neginf=0.0)
+        if uvs is not None and self._nonfinite_note("uv", "texture coordinate(s)", "set to 0"):
+            uvs = np.nan_to_num(uvs, nan=0.0, posinf=0.0, neginf=0.0)
+        if normals is not None and self._nonfinite_note("vn", "normal(s)", "normals dropped"):
+            n = normals = None
         self._skipped_notes()
 
         channels: list[MapChannel] = []
@@ -446,9 +493,41 @@ class _Reader:
                         normal_corners=normal_corners, channels=channels, material_ids=material_ids,
                         material_names=material_names, smoothing_groups=smoothing, name=name,
                         source=self.path)
+        short = sizes < 3
+        if short.any():
+            k = int(np.argmax(short))
+            first = int(face_lines[k])
+            self.notes.repair(f"face on line {first} has {int(sizes[k])} corners ({int(short.sum())} face(s) with "
+                              "fewer than 3)", "dropped", first)
+            keep = ~short
+            drop_faces(mesh, keep)
+            object_ids, group_ids, face_lines = object_ids[keep], group_ids[keep], face_lines[keep]
+            if mesh.face_count == 0:
+                raise MeshError("the file has no faces with 3 or more corners", self.path, first)
+        self._check_positions(mesh)
+        repair_mesh(mesh, self.notes)
         mesh.validate()
         return ObjFile(mesh, object_names, object_ids, group_names, group_ids, mtllibs, materials,
                        face_lines, list(self.notes.diagnostics))
+
+    def _check_positions(self, mesh: MeshData) -> None:
+        """Vertices with a non-finite coordinate: an error at the first one a face uses (no honest
+        repair), else set to 0 with a repair note."""
+        rec = self.nonfinite.get("pos")
+        if not rec:
+            return
+        used = np.zeros(len(mesh.positions), bool)
+        used[mesh.corners] = True
+        for vertex, line in rec[2]:
+            if used[vertex]:
+                raise MeshError(f"vertex {vertex + 1} has a NaN or infinite coordinate and a face uses it: no "
+                                "honest repair", self.path, line)
+        finite = np.isfinite(mesh.positions).all(axis=1)
+        if (~finite & used).any():                      # past the first 1000 recorded per piece
+            raise MeshError(f"vertex {int(np.argmax(~finite & used)) + 1} has a NaN or infinite coordinate and "
+                            "a face uses it: no honest repair", self.path)
+        self._nonfinite_note("pos", "unused vertex(es)", "set to 0")
+        mesh.positions = np.where(finite[:, None], mesh.positions, 0).astype(np.float32)
 
     def _names(self, key: bytes, first: bytes | None = None) -> tuple[list[str], np.ndarray]:
         """The distinct stripped values of the ``key`` statements (first appearance order) and each
@@ -695,6 +774,8 @@ class _Chunk:
             rows = vals.reshape(-1, lo)
             pos = np.ascontiguousarray(rows[:, :3])
             col = np.ascontiguousarray(rows[:, 3:6]) if lo >= 6 else None
+            self._nonfinite("pos", pos, lines, _V)
+            self._nonfinite("col", col, lines, _V)
             return pos, col, 0 if col is not None else len(pos)
         bad = np.flatnonzero(~np.isin(counts, (3, 4, 6, 7)))
         if bad.size:
@@ -709,12 +790,35 @@ class _Chunk:
         if has.any():
             col = np.ones((len(counts), 3), np.float32)
             col[has] = vals[first[has, None] + np.arange(3, 6)]
+        self._nonfinite("pos", pos, lines, _V)
+        self._nonfinite("col", col, lines, _V)
         return pos, col, int((~has).sum())
+
+    def _nonfinite(self, key: str, arr: np.ndarray | None, lines: np.ndarray, kind: int) -> None:
+        """Count the rows of ``arr`` (one per line of ``lines``) with a NaN or inf, for the repair
+        notes; for positions also which vertices (the first 1000 of the piece) and their lines."""
+        if arr is None or arr.size == 0:
+            return
+        bad = ~np.isfinite(arr).all(axis=1)
+        if not bad.any():
+            return
+        rows = np.flatnonzero(bad)
+        rec = self.r.nonfinite.setdefault(key, [0, None, []])
+        rec[0] += int(rows.size)
+        if rec[1] is None:
+            rec[1] = self.line_no(int(lines[rows[0]]))
+        if key == "pos":
+            rec[2].extend((self.base[kind] + int(r), self.line_no(int(lines[r]))) for r in rows[:1000].tolist())
 
     def _vertex_data(self, kind: int, what: str, key: bytes, allowed: tuple[int, ...]) -> np.ndarray | None:
         lines = self.lines[kind]
         if lines.size == 0:
             return None
+        out = self._vertex_values(lines, key, what, allowed)
+        self._nonfinite("uv" if kind == _VT else "vn", out, lines, kind)
+        return out
+
+    def _vertex_values(self, lines: np.ndarray, key: bytes, what: str, allowed: tuple[int, ...]) -> np.ndarray:
         vals, counts = self._rows(lines, key, what)
         lo, hi = int(counts.min()), int(counts.max())
         if lo == hi == 3:
@@ -774,11 +878,6 @@ class _Chunk:
             vertex_tok = fields[0]
             assert vertex_tok is not None
             sizes = np.diff(np.searchsorted(vertex_tok, first_tok), append=vertex_tok.size)
-        if (sizes < 3).any():
-            k = int(np.argmax(sizes < 3))
-            li = int(lines[k])
-            raise self.error(f"face '{self.line_text(li)}' has {int(sizes[k])} corners: expected "
-                             "at least 3", li)
         face_starts = np.zeros(sizes.shape, np.int64)
         np.cumsum(sizes[:-1], out=face_starts[1:])
         if stride:

@@ -33,9 +33,10 @@ from pathlib import Path
 import numpy as np
 
 from ...diagnostics import Diagnostic
-from ...vray.mesh import MapChannel, MeshError, read_input
-from ..codes import ASSUMED, SKIPPED_DATA, Notes
+from ...vray.mesh import MapChannel, MeshError, check_input, read_input
+from ..codes import ASSUMED, OPTION_WITHOUT_EFFECT, PROCESSED, SKIPPED_DATA, Notes
 from ..mesh import MeshData
+from ..repair import repair_mesh
 from .obj import byte_positions, first_unparsable, parse_numbers, token_starts
 
 __all__ = ["PlyElement", "PlyFile", "PlyHeader", "PlyProperty", "load_ply", "read_ply", "read_ply_header"]
@@ -113,14 +114,16 @@ class PlyFile:
     notes: list[Diagnostic] = field(default_factory=list)
 
 
-def read_ply(path: str | os.PathLike[str], *, notes: Notes | None = None) -> MeshData:
+def read_ply(path: str | os.PathLike[str], *, notes: Notes | None = None, velocity: str | None = None,
+             fps: float = 24.0) -> MeshData:
     """The PLY file's faces as one polygon MeshData (see the module docstring)."""
-    return load_ply(path, notes=notes).mesh
+    return load_ply(path, notes=notes, velocity=velocity, fps=fps).mesh
 
 
 def read_ply_header(path: str | os.PathLike[str]) -> PlyHeader:
     """Only the header (elements, properties, comments)."""
     where = str(path)
+    check_input(path)
     try:
         with open(path, "rb") as fh:
             head = fh.read(_MAX_HEADER)
@@ -129,9 +132,12 @@ def read_ply_header(path: str | os.PathLike[str]) -> PlyHeader:
     return _parse_header(head, where)
 
 
-def load_ply(path: str | os.PathLike[str], *, notes: Notes | None = None) -> PlyFile:
+def load_ply(path: str | os.PathLike[str], *, notes: Notes | None = None, velocity: str | None = None,
+             fps: float = 24.0) -> PlyFile:
     """The mesh, the header and notes about skipped data (also added to ``notes`` and logged);
-    a note about an element or a property points at its header line."""
+    a note about an element or a property points at its header line. ``velocity`` names vertex
+    properties read as velocities in units per second (``NAMEx NAMEy NAMEz`` or ``NAME_x NAME_y
+    NAME_z``), divided by ``fps``."""
     where = str(path)
     data = read_input(path)
     header = _parse_header(data[:_MAX_HEADER], where)
@@ -139,10 +145,10 @@ def load_ply(path: str | os.PathLike[str], *, notes: Notes | None = None) -> Ply
 
     wanted = {"vertex", "face"}
     if header.format == "ascii":
-        elements = _AsciiBody(data, header, where).read(wanted)
+        elements = _AsciiBody(data, header, where, got).read(wanted)
     else:
         elements = _BinaryBody(data, header, where).read(wanted)
-    mesh = _assemble(header, elements, where, got)
+    mesh = _assemble(header, elements, where, got, velocity, fps)
     return PlyFile(mesh, header, got.diagnostics)
 
 
@@ -473,8 +479,9 @@ def _ragged(starts: np.ndarray, counts: np.ndarray, step: int) -> np.ndarray:
 class _AsciiBody:
     """One record per line (blank lines skipped); one number parse per element."""
 
-    def __init__(self, data: bytes, header: PlyHeader, where: str) -> None:
+    def __init__(self, data: bytes, header: PlyHeader, where: str, notes: Notes | None = None) -> None:
         self.data, self.header, self.where = data, header, where
+        self.notes = notes
 
     def read(self, wanted: set[str]) -> dict[str, Values]:
         body = self.data[self.header.data_offset:]
@@ -521,8 +528,11 @@ class _AsciiBody:
         is_int = all(p.type[0] != "f" for p in el.properties)
         dtype = np.int64 if is_int else np.float64
         vals = parse_numbers(text, dtype, int(ntok.sum()))
+        if vals is None and is_int:      # values past the declared ones may be floats (VCGLIB's texcoords)
+            vals = parse_numbers(text, np.float64, int(ntok.sum()))
         if vals is None:
             self.bad_number(el, row, starts - lo, ntok, text, dtype)
+        assert vals is not None
         base = first_tok - first_tok[0]              # each record's first number in vals
         out: Values = {}
         at = base.copy()
@@ -557,8 +567,12 @@ class _AsciiBody:
         extra = at != base + ntok
         if extra.any():
             r = int(np.argmax(extra))
-            raise MeshError(f"element '{el.name}' record {r}: {int(ntok[r])} values on the line, "
-                            f"expected {int(at[r] - base[r])}", self.where, self.file_line(row + r))
+            problem = (f"element '{el.name}': {int(extra.sum())} record(s) with values beyond the header's "
+                       f"properties (first: record {r} on line {self.file_line(row + r)}, {int(ntok[r])} values, "
+                       f"expected {int(at[r] - base[r])})")
+            if self.notes is None:
+                raise MeshError(problem, self.where, self.file_line(row + r))
+            self.notes.repair(problem, "the extra values are ignored", self.file_line(row + r))
         return out
 
     def typed(self, values: np.ndarray, p: PlyProperty, el: PlyElement, row: int, base: np.ndarray,
@@ -570,7 +584,7 @@ class _AsciiBody:
             k = int(np.argmax(frac))
             r = k if counts is None else int(np.searchsorted(np.cumsum(counts), k, side="right"))
             raise MeshError(f"element '{el.name}' record {r}: '{p.name}' must be an integer, got "
-                            f"{values[k]!r}", self.where, self.file_line(row + r))
+                            f"{float(values[k]):g}", self.where, self.file_line(row + r))
         return values.astype(np.int64)
 
     def bad_number(self, el: PlyElement, row: int, ls: np.ndarray, ntok: np.ndarray, text: bytes,
@@ -586,7 +600,8 @@ class _AsciiBody:
 # --------------------------------------------------------------------------------------------
 # mesh
 
-def _assemble(header: PlyHeader, elements: dict[str, Values], where: str, notes: Notes) -> MeshData:
+def _assemble(header: PlyHeader, elements: dict[str, Values], where: str, notes: Notes,
+              velocity: str | None = None, fps: float = 24.0) -> MeshData:
     vel, fel = header.element("vertex"), header.element("face")
     if vel is None:
         raise MeshError("no 'vertex' element in the header", where)
@@ -622,9 +637,6 @@ def _assemble(header: PlyHeader, elements: dict[str, Values], where: str, notes:
     if not list_prop.is_list:
         raise MeshError(f"face property '{list_prop.name}' must be a list", where, list_prop.line)
     flat, sizes = face[list_prop.name]  # type: ignore[misc]
-    if (sizes < 3).any():
-        k = int(np.argmax(sizes < 3))
-        raise MeshError(f"face {k} has {int(sizes[k])} corners: expected at least 3", where)
     flat = np.asarray(flat)
     if flat.size and (int(flat.min()) < 0 or int(flat.max()) >= n_vert):
         c = int(np.argmax((flat < 0) | (flat >= n_vert)))
@@ -653,12 +665,14 @@ def _assemble(header: PlyHeader, elements: dict[str, Values], where: str, notes:
         tflat, tcounts = face["texcoord"]  # type: ignore[misc]
         if not np.array_equal(tcounts, 2 * sizes):
             k = int(np.argmax(tcounts != 2 * sizes))
-            raise MeshError(f"face {k}: texcoord has {int(tcounts[k])} values for {int(sizes[k])} "
-                            "corners (expected u v per corner)", where)
-        values = np.zeros((len(corners), 3), np.float32)
-        values[:, :2] = np.asarray(tflat, np.float64).reshape(-1, 2)
-        channels.append(MapChannel("texcoord" if channels else "uv", values,
-                                   np.arange(len(corners), dtype=np.int32), "uv"))
+            notes.repair(f"face {k}: texcoord has {int(tcounts[k])} values for {int(sizes[k])} corners (expected u v "
+                         f"per corner; {int((tcounts != 2 * sizes).sum())} faces like it)", "texcoord dropped",
+                         tex.line)
+        else:
+            values = np.zeros((len(corners), 3), np.float32)
+            values[:, :2] = np.asarray(tflat, np.float64).reshape(-1, 2)
+            channels.append(MapChannel("texcoord" if channels else "uv", values,
+                                       np.arange(len(corners), dtype=np.int32), "uv"))
     vcol = _colors(vel, vert, used)
     if vcol is not None:
         channels.append(MapChannel("color", vcol, corners.copy(), "color"))
@@ -667,6 +681,19 @@ def _assemble(header: PlyHeader, elements: dict[str, Values], where: str, notes:
         if fcol is not None:
             per_face = np.repeat(np.arange(len(sizes), dtype=np.int32), sizes)
             channels.append(MapChannel("color", fcol, per_face, "color"))
+    material_ids, material_names = _materials(header, fel, face, len(sizes), used)
+    velocities = None
+    if velocity:
+        for names in ((f"{velocity}x", f"{velocity}y", f"{velocity}z"), (f"{velocity}_x", f"{velocity}_y", f"{velocity}_z")):
+            got = columns(names, vel, vert) if all(vel.property(n) is not None for n in names) else None
+            if got is not None:
+                velocities = (got / float(fps)).astype(np.float32)
+                notes.add(PROCESSED, f"velocities: vertex properties {' '.join(names)} (units per second) divided "
+                          f"by {fps:g} fps")
+                break
+        else:
+            notes.add(OPTION_WITHOUT_EFFECT, f"--velocity {velocity}: no vertex properties {velocity}x {velocity}y "
+                      f"{velocity}z (or {velocity}_x ...)")
     used.update(("alpha", "diffuse_alpha", "a"))
     used.add(list_prop.name)
     for el in (vel, fel):
@@ -676,6 +703,12 @@ def _assemble(header: PlyHeader, elements: dict[str, Values], where: str, notes:
     mesh = MeshData(positions=positions, face_sizes=face_sizes, corners=corners, normals=normals,
                     normal_corners=normal_corners, channels=channels, name=Path(where).stem,
                     source=where)
+    if material_ids is not None:
+        mesh.material_ids, mesh.material_names = material_ids, material_names
+    mesh.velocities = velocities
+    repair_mesh(mesh, notes)
+    if mesh.face_count == 0:
+        raise MeshError("no face has 3 or more corners", where, fel.line)
     mesh.validate()
     return mesh
 
@@ -695,3 +728,29 @@ def _colors(el: PlyElement, data: Values, used: set[str]) -> np.ndarray | None:
             cols.append(v)
         return np.stack(cols, axis=1).astype(np.float32)
     return None
+
+
+MATERIAL_PROPERTY = "material_index"
+MATERIAL_COMMENT = "material"
+
+
+def _materials(header: PlyHeader, fel: PlyElement, face: Values, n_faces: int,
+               used: set[str]) -> tuple[np.ndarray | None, list[str]]:
+    """Per-face material ids from a scalar ``material_index`` face property, named by the header's
+    ``comment material <index> <name>`` lines (what vrtool writes; unnamed ids are
+    ``material_<id>``)."""
+    prop = fel.property(MATERIAL_PROPERTY)
+    if prop is None or prop.is_list:
+        return None, []
+    used.add(MATERIAL_PROPERTY)
+    ids = np.asarray(face[MATERIAL_PROPERTY]).astype(np.int64)
+    if ids.size != n_faces or (ids.size and int(ids.min()) < 0):
+        return None, []
+    named: dict[int, str] = {}
+    for c in header.comments:
+        words = c.split(None, 2)
+        if len(words) == 3 and words[0] == MATERIAL_COMMENT and words[1].isdigit():
+            named[int(words[1])] = words[2]
+    top = int(ids.max()) + 1 if ids.size else 0
+    top = max(top, max(named, default=-1) + 1)
+    return ids.astype(np.int32), [named.get(i, f"material_{i}") for i in range(top)]

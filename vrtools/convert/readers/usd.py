@@ -33,9 +33,10 @@ from typing import Any, Iterable
 import numpy as np
 
 from ...vray.mesh import MapChannel, MeshError
-from ..codes import DROPPED_FACES, HIDDEN_SKIPPED, SKIPPED_DATA, SKIPPED_GEOMETRY, Notes
+from ..codes import HIDDEN_SKIPPED, SKIPPED_DATA, SKIPPED_GEOMETRY, Notes
 from ..mesh import MeshData
 from ..merge import bake_transform, reverse_winding
+from ..repair import repair_mesh
 from .topology import CornerTopology, check_range
 
 log = logging.getLogger(__name__)
@@ -175,8 +176,10 @@ class _Context:
             if md is None:
                 continue
             md.transform = np.array(xforms.GetLocalToWorldTransform(prim), dtype=np.float64).T
-            md = bake_transform(md)
+            with np.errstate(invalid="ignore", over="ignore"):
+                md = bake_transform(md)
             md.meters_per_unit, md.up_axis = mpu, up
+            repair_mesh(md, self.notes, f"{prim.GetPath()}: ")
             md.validate()
             out.append(md)
         return out
@@ -232,10 +235,10 @@ class _Context:
             got = self.primvar(npv, tc, topo, f"{path}: primvars:normals")
         elif mesh.GetNormalsAttr().HasValue():
             vals = _array(mesh.GetNormalsAttr().Get(tc), np.float32)
-            got = None if vals is None else (
-                vals.reshape(-1, 3),
-                _primvar_corners(topo, vals.shape[0], str(mesh.GetNormalsInterpolation()), None,
-                                 f"{path}: normals", self.where))
+            nc = None if vals is None else self.fitted(
+                lambda: _primvar_corners(topo, vals.reshape(-1, 3).shape[0], str(mesh.GetNormalsInterpolation()),
+                                         None, f"{path}: normals", self.where))
+            got = None if vals is None or nc is None else (vals.reshape(-1, 3), nc)
         else:
             got = None
         if got is not None:
@@ -271,8 +274,7 @@ class _Context:
         # Drop faces USD renders as nothing (fewer than 3 corners).
         keep_face = counts >= 3
         if not keep_face.all():
-            self.notes.add(DROPPED_FACES,
-                           f"{path}: {int((~keep_face).sum())} faces with fewer than 3 corners dropped")
+            self.notes.repair(f"{path}: {int((~keep_face).sum())} face(s) with fewer than 3 corners", "dropped")
             if not keep_face.any():
                 return None
             keep = keep_face[face_of]
@@ -290,7 +292,7 @@ class _Context:
             channels=channels, material_ids=material_ids, material_names=material_names,
             velocities=velocities, face_hidden=face_hidden, name=path, source=self.where,
         )
-        if str(mesh.GetOrientationAttr().Get(tc)) == "leftHanded":
+        if md.face_count and str(mesh.GetOrientationAttr().Get(tc)) == "leftHanded":
             md = reverse_winding(md)
         return md
 
@@ -309,7 +311,20 @@ class _Context:
                            f"{who}: elementSize {pv.GetElementSize()} not supported, skipped")
             return None
         idx = _array(pv.GetIndices(tc), np.int64) if pv.IsIndexed() else None
-        return values, _primvar_corners(topo, values.shape[0], str(pv.GetInterpolation()), idx, who, self.where)
+        corners = self.fitted(lambda: _primvar_corners(topo, values.shape[0], str(pv.GetInterpolation()), idx, who,
+                                                       self.where))
+        return None if corners is None else (values, corners)
+
+    def fitted(self, corners: Any) -> np.ndarray | None:
+        """``corners()``, or None with a repair note when the primvar's values or indices do not
+        fit the topology (the primvar is dropped)."""
+        try:
+            return corners()
+        except MeshError as err:
+            if "unknown interpolation" in err.message:
+                raise
+            self.notes.repair(err.message, "the primvar is dropped")
+            return None
 
     def materials(self, prim: Any, tc: Any, n_faces: int, path: str) -> tuple[np.ndarray | None, list[str]]:
         """Per-face material ids from the mesh binding and its materialBind GeomSubsets."""

@@ -17,6 +17,7 @@ Established from the corpus files (``shared/corpus/vrmesh``, ply2vrmesh 2014):
 
 from __future__ import annotations
 
+import functools
 import struct
 import zlib
 from dataclasses import dataclass
@@ -142,6 +143,20 @@ class VrmeshFrame:
         return None if ch is None else ch.data.split(b"\0", 1)[0].decode("latin-1")
 
 
+def _names_the_file(fn: Any) -> Any:
+    """A VrmeshFile method whose lazily decoded channels (the names list) raise MeshError without
+    a path: the error names the file."""
+    @functools.wraps(fn)
+    def wrapper(self: Any, *args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(self, *args, **kwargs)
+        except MeshError as err:
+            if err.path is None:
+                raise MeshError(err.message, self.path) from None
+            raise
+    return wrapper
+
+
 @dataclass
 class VrmeshFile:
     """A whole .vrmesh file, every voxel and channel read (and verified unless asked not to)."""
@@ -161,6 +176,7 @@ class VrmeshFile:
             raise MeshError(f"frame {frame} does not exist: the file has {len(self.frames)}", self.path)
         return self.frames[frame]
 
+    @_names_the_file
     def mesh(self, frame: int = 0) -> TriMesh:
         """All geometry voxels of ``frame`` merged into one mesh (border vertices stay duplicated)."""
         fr = self._frame(frame)
@@ -169,6 +185,7 @@ class VrmeshFile:
             raise MeshError(f"frame {frame} has no geometry voxel", self.path)
         return _merge_voxels(voxels, fr.names, self.path, name=Path(self.path).stem if self.path else "vrmesh")
 
+    @_names_the_file
     def preview(self, frame: int = 0) -> TriMesh | None:
         """The preview voxel's mesh, or None when the frame has none."""
         fr = self._frame(frame)
@@ -177,11 +194,13 @@ class VrmeshFile:
             return None
         return _merge_voxels([pv], fr.names, self.path, name="preview")
 
+    @_names_the_file
     def map_channel_info(self, frame: int = 0) -> list[dict[str, Any]]:
         """``[{"index": k, "name": ..., "kind": "uv"|"color", "shared_topology": bool}]`` in id order."""
         fr = self._frame(frame)
         return _map_channel_info(fr.geometry_voxels, fr.names)
 
+    @_names_the_file
     def summary(self) -> dict[str, Any]:
         """What ``ply2vrmesh -info`` reports: frames, voxels, faces, vertices, map channels,
         materials and bbox; frame 0 at the top level, every frame under ``"frame_info"``."""
