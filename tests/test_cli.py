@@ -205,3 +205,150 @@ def test_render_half_exr(tmp_path) -> None:
         r = CliRunner().invoke(main, ["render", str(scene), "-o", str(exr), "--width", "8", "--spp", "1", "-q", *flag])
         assert r.exit_code == 0, r.output
         assert oiio.ImageBuf(str(exr)).spec().format == fmt
+
+
+# ---- one CLI: the same options, help and exit codes on every command ------------------------------
+
+import click
+
+from vrtools import cli as cli_module
+
+#: Commands whose options their own owners keep to the conventions below: a gap there is reported
+#: as an expected failure naming the command, not as a failure of the conventions' test.
+OWNED_ELSEWHERE = {"convert", "render", "compare"}
+
+
+def leaf_commands() -> list[tuple[str, click.Command]]:
+    out = []
+
+    def walk(prefix: str, cmd: click.Command) -> None:
+        if isinstance(cmd, click.Group):
+            for name, sub in sorted(cmd.commands.items()):
+                walk(f"{prefix} {name}".strip(), sub)
+        else:
+            out.append((prefix, cmd))
+    walk("", cli_module.main)
+    return out
+
+
+def options(cmd: click.Command) -> list[click.Option]:
+    return [p for p in cmd.params if isinstance(p, click.Option)]
+
+
+def problems(check: str, cmd: click.Command) -> list[str]:
+    opts = options(cmd)
+    names = {n for o in opts for n in o.opts + o.secondary_opts}
+    if check == "help":
+        return [f"{o.opts[-1]} has no help" for o in opts if not (o.help or "").strip()]
+    if check == "quiet":
+        return [] if {"-q", "--quiet"} <= names else ["no -q/--quiet"]
+    if check == "output-format":     # machine output: --output-format, with --json as its alias
+        if "--json" in names or "--output-format" in names:
+            return [] if {"--json", "--output-format"} <= names else ["--json and --output-format not both"]
+        return []
+    if check == "jobs":
+        return ["--jobs without -j"] if "--jobs" in names and "-j" not in names else []
+    if check == "finite-float":      # float options refuse nan and inf
+        return [f"{o.opts[-1]} is a float option that accepts nan" for o in opts
+                if isinstance(o.type, (click.types.FloatParamType, click.FloatRange))
+                and not isinstance(o.type, cli_module.FiniteFloat)]
+    raise AssertionError(check)
+
+
+CHECKS = ["help", "quiet", "output-format", "jobs", "finite-float"]
+
+
+@pytest.mark.parametrize("check", CHECKS)
+@pytest.mark.parametrize("name, cmd", leaf_commands(), ids=[n for n, _ in leaf_commands()])
+def test_every_command_keeps_the_option_conventions(name: str, cmd: click.Command, check: str) -> None:
+    found = problems(check, cmd)
+    if found and name.split()[0] in OWNED_ELSEWHERE:
+        pytest.xfail(f"vrtool {name} (checked by its owner): {'; '.join(found)}")
+    assert not found, f"vrtool {name}: {'; '.join(found)}"
+
+
+def test_the_group_help_states_exit_codes_and_completion() -> None:
+    code, out, _ = run("--help")
+    assert code == 0
+    for text in ("Exit codes", "0    clean", "1    findings", "2    usage or input errors", "128+N",
+                 "_VRTOOL_COMPLETE=bash_source vrtool", "VRTOOL_MAX_DECODED_BYTES"):
+        assert text in out, text
+
+
+def test_shell_completion_script() -> None:
+    from click.testing import CliRunner
+    r = CliRunner(env={"_VRTOOL_COMPLETE": "bash_source"}).invoke(cli_module.main, [], prog_name="vrtool")
+    assert r.exit_code == 0 and "_vrtool_completion" in r.output and "complete " in r.output
+
+
+@pytest.mark.parametrize("value", ["nan", "NaN", "inf", "-inf", "1e999"])
+def test_finite_float_refuses_nan_and_infinity(value: str) -> None:
+    from click.testing import CliRunner
+
+    @click.command()
+    @click.option("--x", type=cli_module.FiniteFloat(0, min_open=True))
+    def cmd(x: float) -> None:
+        click.echo(repr(x))
+    r = CliRunner().invoke(cmd, ["--x", value])
+    assert r.exit_code == 2 and "is not a finite number" in r.output
+    assert CliRunner().invoke(cmd, ["--x", "0.5"]).output == "0.5\n"
+    r = CliRunner().invoke(cmd, ["--x", "0"])
+    assert r.exit_code == 2 and "not in the range x>0" in r.output       # the range still holds
+
+
+def strict_json(text: str):
+    """json.loads that refuses NaN, Infinity and -Infinity (Python's json reads them; JSON has none)."""
+    def refuse(name: str) -> None:
+        raise ValueError(f"{name} is not JSON")
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_info_json_writes_null_for_values_that_are_not_finite(tmp_path: Path) -> None:
+    scene = tmp_path / "inf.vrscene"
+    scene.write_text("Node n {\n  visible=interpolate((-1e999, 1), (1e999, 0));\n}\n")
+    code, out, _ = run("info", "--output-format", "json", str(scene))
+    assert code == 0 and strict_json(out)["frame_range"] == [None, None]
+    code, text, _ = run("info", str(scene))
+    assert code == 0 and "animation: frames -inf to inf" in text
+
+
+def test_dumps_json_has_no_nan() -> None:
+    import numpy as np
+    data = {"a": float("nan"), "b": [1.5, float("inf")], "c": np.float32("nan"), "d": np.array([1.0, np.inf]),
+            "e": (True, None, "x", 3), "f": np.int64(7)}
+    assert strict_json(cli_module.dumps_json(data)) == {"a": None, "b": [1.5, None], "c": None, "d": [1.0, None],
+                                                          "e": [True, None, "x", 3], "f": 7}
+
+
+@pytest.mark.parametrize("args", [("info", str(VALID / "payloads.vrscene")),
+                                  ("verify", str(VALID / "payloads.vrscene")),
+                                  ("schema", "--search", "embree"),
+                                  ("assets", "list", str(VALID / "payloads.vrscene")),
+                                  ("lint", "--select", "VR3", str(VALID / "payloads.vrscene"))])
+def test_json_is_an_alias_of_output_format_json(args: tuple[str, ...]) -> None:
+    cmd, rest = args[:2] if args[0] == "assets" else args[:1], args[2:] if args[0] == "assets" else args[1:]
+    a = run(*cmd, "--json", *rest)
+    b = run(*cmd, "--output-format", "json", *rest)
+    assert a[:2] == b[:2] and a[0] in (0, 1)
+    strict_json(a[1])
+    code, _, err = run(*cmd, "--json", "--output-format", "text", *rest)
+    assert code == 2 and "--json and --output-format text exclude each other" in err
+
+
+def test_verify_json_and_quiet(tmp_path: Path) -> None:
+    code, out, _ = run("verify", "--output-format", "json", str(VALID / "payloads.vrscene"))
+    [entry] = strict_json(out)
+    assert code == 0 and entry["ok"] and entry["differs"] == [] and entry["values_decoded"] == 12
+    assert run("verify", "-q", str(VALID / "payloads.vrscene")) == (0, "", "")
+
+
+def test_quiet_drops_status_lines(tmp_path: Path) -> None:
+    messy = tmp_path / "m.vrscene"
+    messy.write_text("Node   a{visible= 1;}\n")
+    assert run("fmt", "--in-place", "-q", str(messy)) == (0, "", "")
+    scene = tmp_path / "s.vrscene"
+    scene.write_text('BitmapBuffer b {\n  file="Z:/proj/a.png";\n}\n')
+    code, out, err = run("assets", "remap", "-q", str(scene), "--map", "Z:/proj=/mnt/proj")
+    assert code == 0 and "-> '/mnt/proj/a.png'" in out and err == ""
+    code, out, err = run("demo", "-q", "--spp", "1", str(tmp_path / "demo"))
+    assert (code, out, err) == (0, "", "") and (tmp_path / "demo" / "demo.png").is_file()
