@@ -4,6 +4,7 @@ always linted, and clear errors for wrong types and absurd nesting."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -174,6 +175,12 @@ def test_a_library_config_excludes_too_and_the_default_skips_version_control(tmp
     ("vrtool.toml", "[lint]\noptions = [1]\n", "'options' must map rule codes to tables, found an array"),
     ("vrtool.toml", '[lint.options]\nVR305 = "x"\n', "'options.VR305' must be a table, found a string"),
     ("vrtool.toml", '[lint]\nexclud = ["x"]\n', "unknown key 'exclud'"),
+    ("vrtool.toml", '[lint.options.VR602]\nnear_white = "x"\n', "'options.VR602.near_white' must be a number, found a string"),
+    ("vrtool.toml", "[lint.options.VR602]\nnear_white = [1]\n", "'options.VR602.near_white' must be a number, found an array"),
+    ("vrtool.toml", "[lint.options.VR602]\nnear_white = true\n", "'options.VR602.near_white' must be a number, found a boolean"),
+    ("vrtool.toml", "[lint.options.VR602]\nnear_white = nan\n", "'options.VR602.near_white' must be a finite number, found nan"),
+    ("pyproject.toml", "[tool.vrtool.lint.options.VR311]\nmin_resolution = 20.5\n",
+     "'options.VR311.min_resolution' must be a whole number, found 20.5"),
     ("vrtool.toml", "x = " + "[" * 5000 + "]" * 5000 + "\n", "nested too deeply"),
     ("pyproject.toml", "[tool.vrtool.lint]\nx = " + "{a=" * 5000 + "1" + "}" * 5000 + "\n", "nested too deeply"),
 ])
@@ -191,3 +198,14 @@ def test_a_deep_but_valid_toml_table_is_no_recursion_error(tmp_path: Path) -> No
     (tmp_path / "vrtool.toml").write_text("[lint.options.VR305" + ".a" * 5000 + "]\nb = 1\n")
     with pytest.raises(ConfigError, match="has no option 'a'"):
         lint_config.discover(str(tmp_path))
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this system")
+def test_a_config_that_is_a_fifo_is_refused_without_blocking(tmp_path: Path) -> None:
+    fifo = tmp_path / "vrtool.toml"
+    os.mkfifo(fifo)
+    with pytest.raises(ConfigError, match="is a FIFO, not a regular file"):
+        lint_config.load_file(fifo)          # --config: named explicitly
+    (tmp_path / "s.vrscene").write_text(BAD)
+    code, out, err = cli("--config", str(fifo), str(tmp_path / "s.vrscene"), cwd=tmp_path)
+    assert code == 2 and f"{fifo}: is a FIFO, not a regular file" in err

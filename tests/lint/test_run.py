@@ -13,6 +13,7 @@ from vrtools.lint import RULES, LintConfig, LintRun, Rule, lint_file, lint_paths
 from vrtools.lint import config as lint_config
 from vrtools.lint.config import ConfigResolver
 from vrtools.lint.context import LintContext
+from vrtools.lint import report
 from vrtools.lint.report import as_json
 
 from ..conftest import VALID
@@ -150,3 +151,56 @@ def test_paths_are_expanded_once_and_an_empty_folder_is_an_empty_run(tmp_path: P
     empty = lint_paths(tmp_path / "empty")
     assert isinstance(empty, LintRun) and empty.inputs == [] and empty.exit_code() == 0
     shutil.rmtree(root)
+
+
+# ---- what a folder run reads, and what its reports may quote ------------------------------------
+
+PASSWD = ("root:x:0:0:root:/root:/bin/bash\n"
+          "zelda:x:1000:1000:Zelda Secret,,,:/home/zelda:/bin/zsh\n")
+SECRETS = ["root:x", "0:0:root", "/root", "zelda", "Zelda Secret", "/bin/bash", "zsh"]
+
+
+def _tree_with_links(tmp_path: Path) -> tuple[Path, Path]:
+    """A folder ``p`` with a scene, a link to a passwd-like file outside ``p``, and a link to the
+    scene inside ``p`` (found once)."""
+    outside = tmp_path / "etc" / "passwd"
+    outside.parent.mkdir()
+    outside.write_text(PASSWD)
+    root = tmp_path / "p"
+    (root / "sub").mkdir(parents=True)
+    (root / "good.vrscene").write_text(SHARED)
+    (root / "x.vrscene").symlink_to(outside)
+    (root / "sub" / "same.vrscene").symlink_to(root / "good.vrscene")
+    return root, outside
+
+
+def test_a_folder_run_does_not_follow_links_out_of_the_folder(tmp_path: Path) -> None:
+    root, outside = _tree_with_links(tmp_path)
+    run = lint_paths(root, LintConfig(select=["ALL"]))
+    assert [Path(p).name for p in run.inputs] == ["good.vrscene"]
+    assert [(Path(s.path).name, s.target) for s in run.skipped] == [("x.vrscene", str(outside))]
+    assert str(run.skipped[0]) == f"{root / 'x.vrscene'}: skipped, a symbolic link out of the linted folder"
+    assert run.unreadable == [] and "VR309" in [d.code for d in run.diagnostics]   # the real scene is linted
+    followed = lint_paths(root, LintConfig(select=["ALL"]), follow_symlinks=True)
+    assert sorted(Path(p).name for p in followed.inputs) == ["good.vrscene", "x.vrscene"]
+    # a link into a folder is not entered either way
+    (tmp_path / "q").mkdir()
+    (tmp_path / "q" / "in").symlink_to(root, target_is_directory=True)
+    assert lint_paths(tmp_path / "q").inputs == []
+
+
+def test_no_report_quotes_a_file_that_is_not_a_scene(tmp_path: Path) -> None:
+    root, _ = _tree_with_links(tmp_path)
+    named = root / "x.vrscene"                  # named explicitly: linted, as asked
+    run = lint_paths([named, root], LintConfig(select=["ALL"]))
+    (d,) = [d for d in run.diagnostics if d.loc and d.loc.path == str(named)]
+    assert (d.code, d.loc.line, d.loc.col) == ("VR001", 1, 1)
+    assert d.message == ("expected a plugin block 'Type name {' or #include, found other text: this does not "
+                         "look like a .vrscene file")
+    reports = [as_json(run.diagnostics), report.sarif(run.diagnostics, root=tmp_path), report.text(run.diagnostics),
+               report.github(run.diagnostics)]
+    for code_out in (cli(str(named), cwd=tmp_path), cli("--output-format", "sarif", str(named), cwd=tmp_path),
+                     cli(str(root), cwd=tmp_path)):
+        reports += [code_out[1], code_out[2]]
+    for text in reports:
+        assert not [s for s in SECRETS if s in text.replace(str(tmp_path), "")], text

@@ -15,6 +15,7 @@ or ``pyproject.toml`` with a ``[tool.vrtool.lint]`` table, from its folder upwar
 from __future__ import annotations
 
 import fnmatch
+import math
 import os
 import sys
 from dataclasses import dataclass, field, replace
@@ -23,6 +24,7 @@ from typing import Any, Iterable
 
 import pathspec
 
+from .._fsutil import not_a_regular_file
 from ..diagnostics import Severity
 from .rule import RULES, Rule
 
@@ -272,8 +274,26 @@ def from_table(table: dict[str, Any], where: str, root: str) -> LintConfig:
         if bad:
             known = ", ".join(sorted(rules[0].options)) or "none"
             raise ConfigError(f"{where}: rule {rules[0].code} has no option '{bad[0]}' (its options: {known})")
+        for name, given in v.items():
+            _check_option(given, rules[0].options[name], f"options.{k}.{name}", where)
         cfg.options[k] = dict(v)
     return cfg
+
+
+def _check_option(value: Any, default: Any, key: str, where: str) -> None:
+    """An option's value has its default's type: a number (finite) for a number, and so on."""
+    if isinstance(default, bool) or isinstance(default, str):
+        want = bool if isinstance(default, bool) else str
+        if not isinstance(value, want):
+            raise ConfigError(f"{where}: '{key}' must be {_kind(default)}, found {_kind(value)}")
+        return
+    if isinstance(default, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where}: '{key}' must be a number, found {_kind(value)}")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(f"{where}: '{key}' must be a finite number, found {value}")
+        if isinstance(default, int) and isinstance(value, float) and not value.is_integer():
+            raise ConfigError(f"{where}: '{key}' must be a whole number, found {value}")
 
 
 def config_file(folder: Path) -> tuple[Path, dict[str, Any]] | None:
@@ -317,6 +337,9 @@ def _pyproject_table(data: dict[str, Any], path: Path) -> dict[str, Any] | None:
 
 
 def _read(path: Path) -> dict[str, Any]:
+    special = not_a_regular_file(path)   # a FIFO would block the run forever, a device fill memory
+    if special is not None:
+        raise ConfigError(f"{path}: {special}")
     try:
         return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:

@@ -25,7 +25,8 @@ from ..diagnostics import Diagnostic, Severity, SourceLoc
 from ..parse.errors import VrsceneError
 from ..parse.syntax import Block, Broken, Document, Include, VCall, VTuple
 from .config import ConfigResolver, LintConfig, Patterns
-from .engine import LintResult, lint_file, plan_fixes
+from ..parse.scene import load
+from .engine import LintResult, lint_file, lint_scene, plan_fixes
 from .rule import RULES, Fix, Rule
 
 EXIT_OK, EXIT_FINDINGS, EXIT_INPUT = 0, 1, 2
@@ -48,6 +49,18 @@ class Unreadable:
 
     def __str__(self) -> str:
         return str(self.error)   # ``path: message`` or ``path:line:col: message``
+
+
+@dataclass(frozen=True)
+class Skipped:
+    """A ``*.vrscene`` found in a folder and not linted: a symbolic link that leads out of the
+    folder being linted (``p/x.vrscene -> /etc/passwd``), unless links are followed."""
+
+    path: str
+    target: str
+
+    def __str__(self) -> str:
+        return f"{self.path}: skipped, a symbolic link out of the linted folder"
 
 
 @dataclass(frozen=True)
@@ -172,6 +185,7 @@ class LintRun:
     config: LintConfig                 # the explicit configuration, else the first one used
     diff: bool = False                 # a --diff run: nothing was written
     configs: list[LintConfig] = field(default_factory=list)   # every configuration used, each once
+    skipped: list[Skipped] = field(default_factory=list)      # symbolic links out of a linted folder
 
     @property
     def rules(self) -> list[Rule]:
@@ -218,7 +232,8 @@ class LintRun:
         return EXIT_FINDINGS if self.failing(fail_on) else EXIT_OK
 
 
-def scene_files(paths: Iterable[PathArg], configs: ConfigResolver | LintConfig | None = None) -> list[str]:
+def scene_files(paths: Iterable[PathArg], configs: ConfigResolver | LintConfig | None = None, *,
+                follow_symlinks: bool = False, skipped: list[Skipped] | None = None) -> list[str]:
     """Files as given, folders as every ``*.vrscene`` below them (sorted) that no configuration's
     ``exclude`` patterns and no ``.gitignore`` file skip; each file once.
 
@@ -227,13 +242,18 @@ def scene_files(paths: Iterable[PathArg], configs: ConfigResolver | LintConfig |
     folder is the one ``configs`` gives for it (by default :class:`LintConfig`'s: the usual
     version-control and virtual-environment folders). ``.gitignore`` files count from the
     repository root (the folder holding ``.git``; with its ``.git/info/exclude``) down, or from
-    the expanded folder down outside a repository; a deeper one decides first, as in git."""
+    the expanded folder down outside a repository; a deeper one decides first, as in git.
+
+    In a folder, a file that is a symbolic link to something outside that folder is left out
+    unless ``follow_symlinks`` (a linted tree should not make the linter read, and its report
+    quote, whatever a link points at); each one left out is appended to ``skipped``. Links to
+    folders are never entered; links that stay inside the folder are kept (once: by real path)."""
     resolver = configs if isinstance(configs, ConfigResolver) else ConfigResolver(configs or LintConfig())
     files: list[str] = []
     seen: set[str] = set()
     for p in paths:
         path = Path(p)
-        found = _walk(path, resolver) if path.is_dir() else [os.fspath(p)]
+        found = _walk(path, resolver, follow_symlinks, skipped) if path.is_dir() else [os.fspath(p)]
         for f in found:
             real = os.path.realpath(f)
             if real not in seen:
@@ -275,9 +295,23 @@ def _ignored(path: str, is_dir: bool, ignores: list[Patterns]) -> bool:
     return False
 
 
-def _walk(top: Path, resolver: ConfigResolver) -> list[str]:
+def _walk(top: Path, resolver: ConfigResolver, follow_symlinks: bool = False,
+          skipped: list[Skipped] | None = None) -> list[str]:
     """The ``*.vrscene`` files below ``top`` that are neither excluded nor git-ignored, sorted as
-    paths; excluded and ignored folders are not entered; symbolic links to folders neither."""
+    paths; excluded and ignored folders are not entered; symbolic links to folders neither, and
+    (unless ``follow_symlinks``) symbolic links to files outside ``top`` are left out."""
+    real_top = os.path.realpath(top)
+    out_of_tree: list[Skipped] = []
+
+    def leaves_tree(full: str) -> bool:
+        if follow_symlinks or not os.path.islink(full):
+            return False     # os.walk does not enter linked folders: a plain file here is in the tree
+        target = os.path.realpath(full)
+        if os.path.commonpath([real_top, target]) == real_top:
+            return False
+        out_of_tree.append(Skipped(full, target))
+        return True
+
     # patterns that exclude the named folder itself do not apply inside it; by id, with the
     # patterns themselves kept alive so that no id is reused during the walk
     relaxed: dict[int, tuple[Patterns, Patterns]] = {}
@@ -308,13 +342,16 @@ def _walk(top: Path, resolver: ConfigResolver) -> list[str]:
         for name in names:
             if name.endswith(".vrscene"):
                 full = os.path.join(folder, name)
-                if os.path.isfile(full) and not skip(full, False, excludes, ignores):
+                if os.path.isfile(full) and not skip(full, False, excludes, ignores) and not leaves_tree(full):
                     found.append(Path(full))
+    if skipped is not None:
+        skipped.extend(sorted(out_of_tree, key=lambda s: Path(s.path)))
     return [str(f) for f in sorted(found)]
 
 
 def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | ConfigResolver | None = None, *,
-               fix: bool = False, unsafe_fixes: bool = False, diff: bool = False, standalone: bool = False) -> LintRun:
+               fix: bool = False, unsafe_fixes: bool = False, diff: bool = False, standalone: bool = False,
+               follow_symlinks: bool = False) -> LintRun:
     """Lint files and folders as ``vrtool lint`` does; see the module docstring.
 
     ``config`` defaults to ``LintConfig()`` (every rule; no configuration file is looked for, as in
@@ -326,7 +363,9 @@ def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | ConfigRe
     with ``unsafe_fixes``) and writes the changed files with ``Scene.write`` (atomically, one
     transaction per root file); ``diff`` applies them in memory only and records the changes in
     :attr:`LintRun.diffs` (it wins over ``fix``: nothing is written). ``standalone`` checks every
-    file as a whole scene, so a fragment's dangling references are errors.
+    file as a whole scene, so a fragment's dangling references are errors. In folders, symbolic
+    links to files outside the folder are not linted unless ``follow_symlinks``
+    (:attr:`LintRun.skipped` lists them; see :func:`scene_files`).
 
     Raises ``ValueError`` for ``unsafe_fixes`` without ``fix`` or ``diff``, and
     :class:`~vrtools.parse.errors.VrsceneError` when fixed files cannot be written. An input that
@@ -338,7 +377,9 @@ def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | ConfigRe
         resolver = config if not standalone or config.standalone else config.copy(standalone=True)
     else:
         resolver = ConfigResolver(config if config is not None else LintConfig(), standalone=standalone)
-    inputs = scene_files([paths] if isinstance(paths, (str, os.PathLike)) else paths, resolver)
+    skipped: list[Skipped] = []
+    inputs = scene_files([paths] if isinstance(paths, (str, os.PathLike)) else paths, resolver,
+                         follow_symlinks=follow_symlinks, skipped=skipped)
     configs = {f: resolver.for_file(f) for f in inputs}     # every configuration read before any lint
     results: list[LintResult] = []
     unreadable: list[Unreadable] = []
@@ -360,7 +401,7 @@ def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | ConfigRe
     main = resolver.default() if resolver.explicit is not None or not used else used[0]
     findings = Findings(_unique(f.result for f in files), unreadable,
                         (d for f in files for d in f.result.scene.documents))
-    return LintRun(inputs, files, findings, unreadable, main, diff, used or [main])
+    return LintRun(inputs, files, findings, unreadable, main, diff, used or [main], skipped)
 
 
 def _fix(run: FileRun, cfg: LintConfig, unsafe: bool, diff: bool, seen: dict[str, str]) -> None:
@@ -389,7 +430,19 @@ def _fix(run: FileRun, cfg: LintConfig, unsafe: bool, diff: bool, seen: dict[str
     if changes:
         run.written = result.scene.write()   # every changed file, as one transaction
         seen.update((os.path.realpath(c.path), c.new) for c in changes if c.path)
-    run.result = lint_file(run.path, cfg) if changes else result
+        run.result = _lint_again(run.path, cfg, result)
+    else:
+        run.result = result
+
+
+def _lint_again(path: str, cfg: LintConfig, before: LintResult) -> LintResult:
+    """Lint a file again after its fixes were written: read from the disk (the positions are the
+    written text's), with the decoded values of the blocks the fixes left as they were taken
+    over from the scene before (so a fixed file's geometry is not inflated twice)."""
+    scene = load(path, recover=True)
+    scene.reuse_decoded(before.scene)
+    del before
+    return lint_scene(scene, cfg, path)
 
 
 def _unique(results: Iterable[LintResult]) -> list[Diagnostic]:

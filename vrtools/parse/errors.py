@@ -35,6 +35,25 @@ class VrsceneError(Exception):
         return (type(self), (self.message, self.path, self.line, self.col, self.kind))
 
 
+#: The longest piece of the user's text an error message quotes whole; longer tokens are cut.
+QUOTE_LIMIT = 64
+
+
+def short(token: str) -> str:
+    """A token of the user's text as a message may hold it: whole when short and printable, else
+    its first characters and its length. Messages end up in reports that are uploaded (SARIF, CI
+    annotations), so they quote no more of a file than it takes to find the place."""
+    if len(token) <= QUOTE_LIMIT and token.isprintable():
+        return token
+    head = "".join(c if c.isprintable() else "?" for c in token[:QUOTE_LIMIT - 8])
+    return f"{head}... ({len(token)} characters)"
+
+
+def quote(token: str) -> str:
+    """``short(token)`` in single quotes."""
+    return f"'{short(token)}'"
+
+
 class LineIndex:
     """Maps character offsets of one text to 1-based (line, column); built on first use."""
 

@@ -14,21 +14,23 @@ as one transaction.
 
 from __future__ import annotations
 
+import gc
 import os
+import stat
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
 
-from .._fsutil import WriteError, write_files
+from .._fsutil import WriteError, not_a_regular_file, write_files
 from ..diagnostics import SourceLoc
 from . import codecs
 from .decode import DecodeBudget, Decoder, default_budget, element_count, references
 from .errors import VrsceneError
 from .names import PluginBase, check_include_path, check_reference_name, check_type_name
 from .parser import parse_document
-from .syntax import Block, Document, Include, Param, VNode
+from .syntax import Block, Document, Include, Param, VName, VNode, VNumber, VString
 from .values import Interpolated
 from .writer import emit_document, format_param, param_text, source_include_path
 
@@ -85,24 +87,57 @@ class _Copied:
 
 
 class Plugin(PluginBase):
-    """One plugin instance: its type, name and the blocks that define it, in file order."""
+    """One plugin instance: its type, name and the blocks that define it, in file order.
 
-    __slots__ = ("type", "name", "scene", "blocks", "_cache", "_index")
+    Kept small (a scene may hold millions): one block is held as is, several as a list, and the
+    value cache is made at the first read."""
 
-    def __init__(self, scene: "Scene", type_name: str, name: str | None) -> None:
+    __slots__ = ("type", "name", "scene", "_blocks", "_cache", "_index")
+
+    def __init__(self, scene: "Scene", type_name: str, name: str | None, block: Block | None = None) -> None:
         self.type = type_name
         self.name = name
         self.scene = scene
-        self.blocks: list[tuple[Document, Block]] = []
-        self._cache: dict[str, Any] = {}
+        self._blocks: Block | list[Block] | None = block
+        self._cache: dict[str, Any] | None = None
         self._index: tuple[list[ParamEntry], dict[str, list[ParamEntry]]] | None = None
+
+    @property
+    def blocks(self) -> list[tuple[Document, Block]]:
+        """The (document, block) pairs that define the plugin, in file order (a new list)."""
+        got = self._blocks
+        if got is None:
+            return []
+        if type(got) is Block:
+            return [(got.doc, got)]  # type: ignore[list-item]
+        return [(b.doc, b) for b in got]  # type: ignore[union-attr, misc]
+
+    def _block_list(self) -> list[Block]:
+        got = self._blocks
+        return [] if got is None else [got] if type(got) is Block else got  # type: ignore[list-item, return-value]
+
+    def _add_block(self, block: Block) -> None:
+        got = self._blocks
+        if got is None:
+            self._blocks = block
+        elif type(got) is Block:
+            self._blocks = [got, block]  # type: ignore[list-item]
+        else:
+            got.append(block)  # type: ignore[union-attr]
+        self._index = None
+
+    def _all_deleted(self) -> bool:
+        got = self._blocks
+        if type(got) is Block:
+            return got.deleted  # type: ignore[union-attr]
+        return all(b.deleted for b in got or ())  # type: ignore[union-attr]
 
     # -- reading ------------------------------------------------------------------------------
     def _entries_index(self) -> tuple[list[ParamEntry], dict[str, list[ParamEntry]]]:
         """All live occurrences in file order and by name; built once, dropped on any edit."""
         if self._index is None:
-            every = [ParamEntry(doc, block, p) for doc, block in self.blocks if not block.deleted
-                     for p in block.params if not p.deleted]
+            every = [ParamEntry(block.doc, block, p) for block in self._block_list()  # type: ignore[arg-type]
+                     if not block.deleted for p in block.params if not p.deleted]
             by_name: dict[str, list[ParamEntry]] = {}
             for e in every:
                 by_name.setdefault(e.param.name, []).append(e)
@@ -145,14 +180,21 @@ class Plugin(PluginBase):
         return default if value is _MISSING else value
 
     def _stored(self, param: str) -> Any:
-        if param in self._cache:
-            return self._cache[param]
+        cache = self._cache
+        if cache is None:
+            cache = self._cache = {}
+        elif param in cache:
+            return cache[param]
         entries = self.entries(param)
         if not entries:
             return _MISSING
         value = _merge([self.scene.decode(e) for e in entries])
-        self._cache[param] = value
+        cache[param] = value
         return value
+
+    def _uncache(self, param: str) -> None:
+        if self._cache is not None:
+            self._cache.pop(param, None)
 
     def count(self, param: str) -> int | None:
         """Element count of a list parameter without decoding its payload (last occurrence)."""
@@ -181,16 +223,18 @@ class Plugin(PluginBase):
 
     @property
     def document(self) -> Document:
-        return self.blocks[0][0]
+        return self._block_list()[0].doc  # type: ignore[return-value]
 
     @property
     def path(self) -> str | None:
         """The file the plugin's first block came from."""
-        return self.blocks[0][0].path
+        return self.document.path
 
     @property
     def loc(self) -> SourceLoc:
-        doc, block = self.blocks[0]
+        block = self._block_list()[0]
+        doc = block.doc
+        assert doc is not None
         return doc.loc(block.start) if block.start >= 0 else SourceLoc(doc.path, 0, 0)
 
     def param_loc(self, param: str) -> SourceLoc | None:
@@ -215,19 +259,19 @@ class Plugin(PluginBase):
                 e.param.deleted = True
                 e.block.dirty = True
         else:
-            doc, block = next((d, b) for d, b in self.blocks if not b.deleted)
+            block = next(b for b in self._block_list() if not b.deleted)
             p = Param(-1, -1, param, None, -1, new_text=text)
             set_value(p)
             block.params.append(p)
             block.dirty = True
-        self._cache.pop(param, None)
+        self._uncache(param)
         self._changed()
 
     def set_entry(self, entry: ParamEntry, value: Any) -> None:
         """Rewrite one occurrence of a parameter where it is, leaving its other occurrences (the
         same parameter in repeated blocks) as they are; ``plugin[param] = value`` would fold them
         into the first. ``value`` as for ``plugin[param] = value``."""
-        live = (not entry.param.deleted and any(b is entry.block and not b.deleted for _, b in self.blocks)
+        live = (not entry.param.deleted and any(b is entry.block and not b.deleted for b in self._block_list())
                 and any(p is entry.param for p in entry.block.params))
         if not live:
             raise ValueError(f"parameter '{entry.param.name}' at {entry.loc} is not a live parameter "
@@ -236,7 +280,7 @@ class Plugin(PluginBase):
         entry.param.new_text = text
         entry.block.dirty = True
         set_value(entry.param)
-        self._cache.pop(entry.param.name, None)   # the same occurrences: the index still holds
+        self._uncache(entry.param.name)   # the same occurrences: the index still holds
 
     def __delitem__(self, param: str) -> None:
         entries = self.entries(param)
@@ -245,7 +289,7 @@ class Plugin(PluginBase):
         for e in entries:
             e.param.deleted = True
             e.block.dirty = True
-        self._cache.pop(param, None)
+        self._uncache(param)
         self._changed()
 
     def __repr__(self) -> str:
@@ -406,7 +450,7 @@ class Scene:
         p = self._by_name.get(name)
         if p is None:
             p = self._unnamed.get(name)
-        return p if p is not None and p.blocks and not all(b.deleted for _, b in p.blocks) else default
+        return p if p is not None and p._blocks is not None and not p._all_deleted() else default
 
     def __contains__(self, name: object) -> bool:
         return isinstance(name, str) and self.get(name) is not None
@@ -420,7 +464,7 @@ class Scene:
     def live_plugins(self) -> list[Plugin]:
         """Plugins not removed, in file order (cached until a plugin is added or removed)."""
         if self._live is None:
-            self._live = [p for p in self.plugins if not all(b.deleted for _, b in p.blocks)]
+            self._live = [p for p in self.plugins if not p._all_deleted()]
         return list(self._live)
 
     def of_type(self, *types: str) -> list[Plugin]:
@@ -439,17 +483,27 @@ class Scene:
             if strict:
                 raise err
             self.errors.append(err)
-            plugin = None
             orphan = Plugin(self, block.type, block.name)
-            orphan.blocks.append((doc, block))
+            orphan._add_block(block)
             self.plugins.append(orphan)
             return
         if plugin is None:
             plugin = Plugin(self, block.type, block.name)
             table[key] = plugin
             self.plugins.append(plugin)
-        plugin.blocks.append((doc, block))
-        plugin._changed()
+        plugin._add_block(block)
+
+    def _register_all(self, doc: Document, blocks: list[Block], strict: bool) -> None:
+        """Register a document's blocks in order: the loader's loop (one plugin per new name)."""
+        self._live = None
+        by_name, append = self._by_name, self.plugins.append
+        for block in blocks:
+            name = block.name
+            if name is None or name in by_name:
+                self._register(doc, block, strict)
+                continue
+            plugin = by_name[name] = Plugin(self, block.type, name, block)
+            append(plugin)
 
     def add(self, type_name: str, name: str | None, params: Mapping[str, Any] | None = None,
             *, document: Document | None = None) -> Plugin:
@@ -460,7 +514,7 @@ class Scene:
         if name is not None and name in self:
             raise ValueError(f"a plugin named '{name}' already exists")
         doc = document or self.root
-        block = Block(-1, -1, type_name, name, -1, -1, -1, [], new_text="", dirty=True)
+        block = Block(-1, -1, type_name, name, doc, [], new_text="", dirty=True, closed=False)
         doc.appended.append(block)
         self._register(doc, block, strict=True)
         plugin = self.get(name if name is not None else type_name)
@@ -472,7 +526,7 @@ class Scene:
     def remove(self, plugin: Plugin | str) -> None:
         """Delete a plugin and all its blocks."""
         p = self[plugin] if isinstance(plugin, str) else plugin
-        for _, block in p.blocks:
+        for block in p._block_list():
             block.deleted = True
         p._changed()
         self._live = None
@@ -488,8 +542,12 @@ class Scene:
             dec = self._decoders.get(id(doc))
             if dec is None:
                 dec = self._decoders[id(doc)] = Decoder(doc, self.max_payload_bytes, self.decode_budget)
-            with np.errstate(over="ignore"):  # 1e999 reads as inf, as in V-Ray; lint reports it
-                p.decoded = dec.value(node)  # type: ignore[arg-type]
+            kind = type(node)
+            if kind is VNumber or kind is VString or kind is VName:
+                p.decoded = dec.value(node)   # plain Python values: no NumPy, nothing to overflow
+            else:
+                with np.errstate(over="ignore"):  # 1e999 reads as inf, as in V-Ray; lint reports it
+                    p.decoded = dec.value(node)  # type: ignore[arg-type]
             p.is_decoded = True
         return p.decoded
 
@@ -514,6 +572,42 @@ class Scene:
             cached = [] if node is None or entry.param.new_text is not None else references(entry.document, node)
             self._refs[key] = cached
         return cached
+
+    def reuse_decoded(self, old: "Scene") -> int:
+        """Take over the decoded values of ``old`` (an earlier load of the same files) for every
+        block whose text is the same here, so that reading a file again after an edit (lint
+        re-checks what it fixed) inflates only what changed. Decoded values are immutable, so
+        both scenes may hold them. Returns how many values were taken over."""
+        taken = 0
+        old_docs = {d.path: d for d in old.documents if d.path is not None}
+        for doc in self.documents:
+            src = old_docs.get(doc.path)
+            if src is None:
+                continue
+            candidates: dict[tuple[str, str | None, int], list[Block]] = {}
+            for b in src.nodes:
+                if type(b) is Block and b.parsed and not b.deleted and any(  # type: ignore[union-attr]
+                        p.is_decoded and p.new_text is None for p in b.params):  # type: ignore[union-attr]
+                    candidates.setdefault((b.type, b.name, b.end - b.start), []).append(b)  # type: ignore[union-attr]
+            if not candidates:
+                continue
+            for b in doc.nodes:
+                if type(b) is not Block:
+                    continue
+                found = candidates.get((b.type, b.name, b.end - b.start))  # type: ignore[union-attr]
+                if not found:
+                    continue
+                text = doc.text[b.start:b.end]
+                for i, ob in enumerate(found):
+                    if src.text[ob.start:ob.end] != text:
+                        continue
+                    del found[i]
+                    for p, op in zip(b.params, ob.params):  # type: ignore[union-attr]
+                        if op.is_decoded and op.new_text is None and not op.deleted:
+                            p.decoded, p.is_decoded = op.decoded, True
+                            taken += 1
+                    break
+        return taken
 
     def decode_all(self) -> int:
         """Decode every value of every plugin (validates all payloads); returns how many."""
@@ -581,16 +675,33 @@ class Scene:
 # ---- loading ------------------------------------------------------------------------------------
 
 def read_text(path: str) -> str:
-    """A file's text, exactly (no newline translation); a clear error for non-UTF-8 bytes."""
+    """A file's text, exactly (no newline translation); a clear error for non-UTF-8 bytes.
+
+    Only a regular file is read: a folder, a FIFO, a device or a socket is refused before any
+    byte is read (``/dev/zero`` would fill memory, a FIFO would block forever). The file is
+    opened without blocking and checked again on the open descriptor, so nothing swapped in
+    between the two checks is read either."""
+    special = not_a_regular_file(path)
+    if special is not None:
+        raise VrsceneError(special.replace("not a file", "expected a .vrscene file"), path, 0, 0)
     try:
-        with open(path, "rb") as fh:
-            data = fh.read()
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0)
+                     | getattr(os, "O_CLOEXEC", 0) | getattr(os, "O_BINARY", 0))
     except FileNotFoundError:
         raise VrsceneError("file does not exist", path, 0, 0) from None
     except IsADirectoryError:
         raise VrsceneError("is a folder, expected a .vrscene file", path, 0, 0) from None
     except OSError as exc:
         raise VrsceneError(f"cannot read: {exc.strerror}", path, 0, 0) from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise VrsceneError("is not a regular file, expected a .vrscene file", path, 0, 0)
+        with open(fd, "rb", closefd=False) as fh:
+            data = fh.read()
+    except OSError as exc:
+        raise VrsceneError(f"cannot read: {exc.strerror}", path, 0, 0) from None
+    finally:
+        os.close(fd)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -623,14 +734,24 @@ class _Loader:
         self.scene.errors.extend(doc.errors)
         if real:
             self.loaded.add(real)
-        for item in doc.items:
-            if isinstance(item, Block):
-                try:
-                    self.scene._register(doc, item, strict=not self.recover)
-                except VrsceneError:
-                    raise
-            elif isinstance(item, Include):
-                self.include(doc, item, display, stack + ((real,) if real else ()))
+        strict = not self.recover
+        blocks: list[Block] = []
+        paused = gc.isenabled()   # as in the reader: a plugin per block, no garbage cycles made
+        if paused:
+            gc.disable()
+        try:
+            for item in doc.nodes:
+                kind = type(item)
+                if kind is Block:
+                    blocks.append(item)  # type: ignore[arg-type]
+                elif kind is Include:
+                    self.scene._register_all(doc, blocks, strict)
+                    blocks = []
+                    self.include(doc, item, display, stack + ((real,) if real else ()))  # type: ignore[arg-type]
+            self.scene._register_all(doc, blocks, strict)
+        finally:
+            if paused:
+                gc.enable()
 
     def include(self, doc: Document, node: Include, display: str | None, stack: tuple[str, ...]) -> None:
         info = IncludeInfo(doc, node, None, False)
@@ -655,6 +776,12 @@ class _Loader:
             chain = " -> ".join(os.path.basename(s) for s in (*stack, real))
             info.reason = "include cycle"
             self.fail(doc.error(f"include cycle: {chain}", node.path_start))
+            return
+        special = not_a_regular_file(real)
+        if special is not None:   # a folder, FIFO or device: refused before opening
+            info.reason = "not a regular file"
+            self.fail(doc.error(f"included file '{node.path}' {special} (looked for '{target}')",
+                                node.path_start))
             return
         if not os.path.isfile(real):
             info.reason = "missing"

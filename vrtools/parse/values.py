@@ -17,9 +17,25 @@ from typing import Any, Iterable, Iterator, Sequence
 import numpy as np
 
 
+_F32_MAX = float(np.finfo(np.float32).max)
+
+
+def _in_float32(values: Sequence[Any]) -> bool:
+    """Whether every value is a Python number that float32 holds without overflow (so NumPy's
+    overflow state need not be set: entering ``np.errstate`` costs more than the conversion)."""
+    for v in values:
+        t = type(v)
+        if t is not float and t is not int or not -_F32_MAX <= v <= _F32_MAX:
+            return False
+    return True
+
+
 def _floats(values: Sequence[float], n: int, what: str, dtype: Any = np.float32) -> np.ndarray:
-    with np.errstate(over="ignore"):  # 1e999 in a file is inf, as V-Ray reads it (lint flags it)
-        arr = np.array(values, dtype=dtype).reshape(-1)
+    if dtype is np.float32 and type(values) in (tuple, list) and _in_float32(values):
+        arr = np.array(values, dtype=np.float32).reshape(-1)
+    else:
+        with np.errstate(over="ignore"):  # 1e999 in a file is inf, as V-Ray reads it (lint flags it)
+            arr = np.array(values, dtype=dtype).reshape(-1)
     if arr.shape != (n,):
         raise ValueError(f"{what} takes {n} numbers, got {arr.size}")
     arr.setflags(write=False)

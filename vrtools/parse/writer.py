@@ -250,11 +250,12 @@ def document_edited(doc: Document) -> bool:
     if doc.appended:
         return True
     text = doc.text
-    for item in doc.items:
-        if isinstance(item, Block):
-            if item.dirty or item.deleted:
+    for item in doc.nodes:
+        kind = type(item)
+        if kind is Block:
+            if item.dirty or item.deleted:  # type: ignore[union-attr]
                 return True
-        elif isinstance(item, Include) and item.path != text[item.path_start:item.end - 1]:
+        elif kind is Include and item.path != text[item.path_start:item.end - 1]:  # type: ignore[union-attr]
             return True
     return False
 
@@ -265,21 +266,33 @@ def emit_document(doc: Document) -> str:
         return doc.text
     text = doc.text
     out: list[str] = []
-    skip_newline = False
-    for item in doc.items:
-        if isinstance(item, Block):
-            if item.deleted:
-                skip_newline = True
-                continue
-            out.append(emit_block(doc, item))
-        elif isinstance(item, Include):
-            out.append(emit_include(doc, item))
-        else:
-            chunk = text[item.start:item.end]
-            if skip_newline and isinstance(item, Trivia):
+    skip_newline = False     # after a deleted block: the line break that ended it goes too
+    pos = 0
+
+    def gap(start: int, end: int) -> None:   # whitespace and comments between two nodes
+        nonlocal skip_newline
+        if end > start:
+            chunk = text[start:end]
+            if skip_newline:
                 chunk = chunk[2:] if chunk.startswith("\r\n") else chunk[1:] if chunk.startswith("\n") else chunk
             out.append(chunk)
+            skip_newline = False
+
+    for item in doc.nodes:
+        gap(pos, item.start)
+        pos = item.end
+        kind = type(item)
+        if kind is Block:
+            if item.deleted:  # type: ignore[union-attr]
+                skip_newline = True
+                continue
+            out.append(emit_block(doc, item))  # type: ignore[arg-type]
+        elif kind is Include:
+            out.append(emit_include(doc, item))  # type: ignore[arg-type]
+        else:
+            out.append(text[item.start:item.end])
         skip_newline = False
+    gap(pos, len(text))
     nl = _newline(doc)
     # what the separators depend on, kept up to date instead of re-joining the output per block
     has_content = any(piece and not piece.isspace() for piece in out)
