@@ -6,10 +6,12 @@ depth). Reports wall time, RMSE, RMSE without the light's edge pixels, relMSE, t
 against the reference mean (bias), and Mrays/s for ours.
 
     .venv/bin/python bench/render.py [--spp 4 16 64] [--ref-spp 1024] [--variants scalar_rgb ...]
+    .venv/bin/python bench/render.py --scaling [--scaling-spp 32] [--repeat 3] [--jobs 2]   # 1 vs N processes
 
-llvm_ad_rgb: Mitsuba 3.9's LLVM back end needs a newer libLLVM than this machine's (14/15: "Cannot
-select fminimum"); Mitsuba 3.5.2 with Dr.Jit 0.4.6 runs on it. Put that in a venv of its own and name
-its interpreter after the variant:
+llvm_ad_rgb: Mitsuba 3.9's LLVM back end needs libLLVM 19 (Debian's ``libllvm19``, then
+``DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1``); with only LLVM 14/15 ("Cannot
+select fminimum") Mitsuba 3.5.2 with Dr.Jit 0.4.6 runs instead. Put that in a venv of its own and
+name its interpreter after the variant:
 
     make bench-deps      # or by hand:
     python3 -m venv bench/_data/mitsuba35
@@ -25,6 +27,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 
 import numpy as np
 
@@ -33,21 +36,21 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 
 import vrtools  # noqa: E402
-from vrtools.render import render_scene, tune_malloc  # noqa: E402
+from vrtools.render import compile_scene, default_jobs, render_compiled, render_scene, tune_malloc  # noqa: E402
 
 SCENE = os.path.join(ROOT, "fixtures", "render", "cornell.vrscene")
 
 
 def render_mitsuba(variant: str, spp: int, seed: int = 0, python: str | None = None) -> tuple[np.ndarray, float]:
-    """Mitsuba's image and render time: in this process, or under ``python`` (another interpreter
-    with its own Mitsuba) through bench/_mitsuba_worker.py. JIT variants (llvm_*) are timed on a
-    second, warm render so that kernel compilation is not counted."""
+    """Mitsuba's image and render time, through bench/_mitsuba_worker.py in a process of its own
+    (under ``python``, another interpreter with its own Mitsuba, or this one): Dr.Jit's threads and
+    memory then never share a process with our renders, whose worker processes are forked. JIT
+    variants (llvm_*) are timed on a second, warm render so that kernel compilation is not counted."""
     warm = variant.startswith(("llvm", "cuda"))
     if python is None:
         if importlib.util.find_spec("mitsuba") is None:
             raise SystemExit("bench/render.py needs Mitsuba 3: run `make bench-deps` (or .venv/bin/pip install -e '.[bench]')")
-        from _mitsuba_worker import render
-        return render(variant, spp, seed, warm=warm)
+        python = sys.executable
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "img.npy")
         cmd = [python, os.path.join(ROOT, "bench", "_mitsuba_worker.py"), variant, str(spp), str(seed), out]
@@ -65,32 +68,72 @@ def metrics(img: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> tuple[float, 
     return rmse, rmse_m, rel
 
 
-def plot(rows: list[tuple], path: str, size: tuple[int, int] = (480, 320)) -> None:
-    """A log-log plot of RMSE against time, one polyline per renderer, drawn with NumPy and saved
-    through OpenImageIO (no plotting library needed)."""
-    import OpenImageIO as oiio
-    w, h = size
-    img = np.ones((h, w, 3), np.float32)
-    pad = 30
-    img[pad:h - pad, pad] = img[h - pad, pad:w - pad] = 0.0      # axes
-    t = np.log([r[2] for r in rows])
-    e = np.log([r[3] for r in rows])
-    tx = lambda v: pad + (v - t.min()) / max(np.ptp(t), 1e-9) * (w - 2 * pad - 10)
-    ey = lambda v: h - pad - (v - e.min()) / max(np.ptp(e), 1e-9) * (h - 2 * pad - 10)
-    colours = {"ours": (0.85, 0.1, 0.1), "scalar_rgb": (0.1, 0.2, 0.85), "llvm_ad_rgb": (0.1, 0.6, 0.2)}
+LABELS = {"ours": "vrtools.render", "scalar_rgb": "Mitsuba 3 scalar_rgb", "llvm_ad_rgb": "Mitsuba 3 llvm_ad_rgb"}
+
+
+def plot(rows: list[tuple], path: str, title: str = "Cornell box 256x256: error against render time") -> None:
+    """A log-log plot of RMSE against wall time, one line per renderer, each point labelled with its
+    samples per pixel (matplotlib: the ``bench`` extra)."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise SystemExit("--plot needs matplotlib: .venv/bin/pip install -e '.[bench]'") from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), dpi=100)
     for name in dict.fromkeys(r[0] for r in rows):
-        col = colours.get(name, (0.1, 0.2, 0.85))
-        pts = [(tx(np.log(r[2])), ey(np.log(r[3]))) for r in rows if r[0] == name]
-        for (x0, y0), (x1, y1) in zip(pts, pts[1:]):
-            for a in np.linspace(0, 1, 200):
-                x, y = int(round(x0 + a * (x1 - x0))), int(round(y0 + a * (y1 - y0)))
-                img[y - 1:y + 1, x - 1:x + 1] = col
-        for x, y in pts:
-            img[int(y) - 3:int(y) + 4, int(x) - 3:int(x) + 4] = col
-    buf = oiio.ImageBuf(oiio.ImageSpec(w, h, 3, oiio.FLOAT))
-    buf.set_pixels(oiio.ROI(0, w, 0, h), img)
-    if not buf.write(path, oiio.UINT8):
-        raise OSError(f"cannot write {path}: {buf.geterror()}")
+        pts = sorted((r[2], r[3], r[1]) for r in rows if r[0] == name)
+        t, e, spp = zip(*pts)
+        ax.plot(t, e, marker="o", label=LABELS.get(name, name))
+        for x, y, n in pts:
+            ax.annotate(f"{n}", (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+    from matplotlib.ticker import FuncFormatter
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    def minor(v: float, _: object) -> str:       # label 2x and 5x between the decades, as plain numbers
+        lead = round(v / 10 ** np.floor(np.log10(v)), 6)
+        return f"{v:g}" if lead in (2.0, 5.0) else ""
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        axis.set_minor_formatter(FuncFormatter(minor))
+    ax.set_xlabel("wall time per image (s, log scale)")
+    ax.set_ylabel("RMSE against the reference (log scale)")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(title="renderer (labels: spp)", fontsize=8, title_fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, metadata={"Software": None})    # no matplotlib version/date stamp in the file
+    plt.close(fig)
+
+
+def scaling(spp: int, repeat: int, jobs_list: list[int]) -> None:
+    """Wall time of the Cornell box at ``spp`` on 1 and more worker processes, alternated
+    ``repeat`` times (the fastest kept: the machine may be shared), CPU time of all processes, the
+    speed-up against 1 process, and whether the images are the same bit for bit."""
+    import resource
+
+    def cpu() -> float:
+        a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+    cs = compile_scene(vrtools.load(SCENE))
+    best: dict[int, tuple[float, float]] = {}
+    images: dict[int, np.ndarray] = {}
+    for _ in range(repeat):
+        for jobs in jobs_list:
+            c0, t0 = cpu(), time.perf_counter()
+            res = render_compiled(cs, spp=spp, seed=1, jobs=jobs)
+            wall, used = time.perf_counter() - t0, cpu() - c0
+            if jobs not in best or wall < best[jobs][0]:
+                best[jobs] = (wall, used)
+            images[jobs] = res.image
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"scaling: Cornell box 256x256, {spp} spp, best of {repeat} (load average {load:.2f} at the end)")
+    print(f"{'processes':>10}{'wall s':>9}{'cpu s':>9}{'speed-up':>10}{'same image':>12}")
+    w1 = best[jobs_list[0]][0]
+    for jobs in jobs_list:
+        wall, used = best[jobs]
+        same = np.array_equal(images[jobs], images[jobs_list[0]])
+        print(f"{jobs:>10}{wall:>9.2f}{used:>9.2f}{w1 / wall:>10.2f}{'yes' if same else 'NO':>12}")
 
 
 def main() -> None:
@@ -100,8 +143,17 @@ def main() -> None:
     ap.add_argument("--variants", nargs="*", default=["scalar_rgb"],
                     help="Mitsuba variants; VARIANT@PYTHON runs it under another interpreter")
     ap.add_argument("--plot", default=None, help="Write the time-against-RMSE curve as a PNG here.")
+    ap.add_argument("--jobs", type=int, default=default_jobs(), help="Worker processes for our renders.")
+    ap.add_argument("--scaling", action="store_true",
+                    help="Only measure the speed-up on 1 and --jobs processes (no Mitsuba needed).")
+    ap.add_argument("--scaling-spp", type=int, default=32)
+    ap.add_argument("--target-rmse", type=float, default=0.01, help="Report the time each renderer needs for it.")
+    ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     tune_malloc()   # as `vrtool render` does
+    if args.scaling:
+        scaling(args.scaling_spp, args.repeat, sorted({1, args.jobs}))
+        return
     specs = [(v.split("@", 1)[0], v.split("@", 1)[1] if "@" in v else None) for v in args.variants]
     args.variants = [v for v, _ in specs]
     pythons = dict(specs)
@@ -121,7 +173,7 @@ def main() -> None:
     rows = []
     scene = vrtools.load(SCENE)
     for spp in args.spp:
-        res = render_scene(scene, spp=spp, seed=1)
+        res = render_scene(scene, spp=spp, seed=1, jobs=args.jobs)
         s = res.summary
         img = res.image
         r = metrics(img, ref, mask)
@@ -143,11 +195,17 @@ def main() -> None:
         slope, icpt = np.polyfit(lt, le, 1)
         for t, e in ours:
             print(f"equal time {t:.2f} s: our RMSE / Mitsuba {variant} RMSE = {e / np.exp(icpt + slope * np.log(t)):.2f}")
+    # time to a target RMSE: the log-log fit of each renderer's (time, RMSE) points, solved for it
+    for name in ["ours", *args.variants]:
+        pts = [(t, e) for n, _, t, e, *_ in rows if n == name]
+        slope, icpt = np.polyfit(np.log([t for t, _ in pts]), np.log([e for _, e in pts]), 1)
+        print(f"time to RMSE {args.target_rmse:g}: {LABELS.get(name, name)} "
+              f"{np.exp((np.log(args.target_rmse) - icpt) / slope):.1f} s (fit RMSE ~ t^{slope:.2f})")
     if args.plot:
         plot(rows, args.plot)
-        print(f"plot: {args.plot} (log time across, log RMSE up; red: vrtools.render, blue: Mitsuba scalar_rgb, green: llvm_ad_rgb)")
+        print(f"plot: {args.plot} (RMSE against wall time, log-log, one labelled line per renderer)")
     # converged mean: ours at the largest spp against the reference
-    big = render_scene(scene, spp=max(args.spp), seed=99).image
+    big = render_scene(scene, spp=max(args.spp), seed=99, jobs=args.jobs).image
     print(f"bias check: our mean / Mitsuba reference mean = {big.mean() / ref.mean():.4f} (per channel "
           f"{np.round(big.mean(axis=(0, 1)) / ref.mean(axis=(0, 1)), 4).tolist()})")
 

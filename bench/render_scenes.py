@@ -26,7 +26,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from vrtools.parse import load  # noqa: E402
-from vrtools.render import compile_scene, render_compiled, tune_malloc  # noqa: E402
+from vrtools.render import compile_scene, default_jobs, render_compiled, tune_malloc  # noqa: E402
 
 CORPUS = os.path.normpath(os.path.join(ROOT, "..", "shared", "corpus", "vrscene"))
 
@@ -71,24 +71,30 @@ def scene_list(tmp: str, only: list[str] | None, corpus: str = CORPUS) -> list[t
     return found
 
 
-def render_one(path: str, width: int, spp: int, seed: int, profile: bool = False):
+def render_one(path: str, width: int, spp: int, seed: int, profile: bool = False, jobs: int = 1):
     """Compile and render ``path``; returns (image, summary, compile seconds)."""
     t0 = time.perf_counter()
     cs = compile_scene(load(path), width=width, base_dir=os.path.dirname(path))
     t_compile = time.perf_counter() - t0
-    if profile:   # on one thread: pyinstrument samples the thread it starts in
-        import vrtools.render as vr
-        vr.THREADS = 1
+    if profile:   # in this process: pyinstrument samples the thread it starts in
+        jobs = 1
         from pyinstrument import Profiler
         prof = Profiler(interval=0.002)
         prof.start()
-    cpu0 = time.process_time()
-    res = render_compiled(cs, spp=spp, seed=seed)
-    res.summary.cpu_s = time.process_time() - cpu0   # both threads' CPU time: less disturbed by other load
+    cpu0 = _cpu()
+    res = render_compiled(cs, spp=spp, seed=seed, jobs=jobs)
+    res.summary.cpu_s = _cpu() - cpu0   # every process's CPU time: less disturbed by other load
     if profile:
         prof.stop()
         print(prof.output_text(unicode=False, color=False, show_all=False))
     return res.image, res.summary, t_compile
+
+
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished worker processes."""
+    import resource
+    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
 
 
 def main() -> None:
@@ -103,14 +109,15 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1, help="render each scene this many times, keep the fastest")
     ap.add_argument("--profile", action="store_true", help="pyinstrument each render")
     ap.add_argument("--markdown", action="store_true")
+    ap.add_argument("--jobs", type=int, default=default_jobs(), help="worker processes (default: one per core)")
     args = ap.parse_args()
     tune_malloc()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for label, path in scene_list(tmp, args.only, args.corpus):
-            img, s, tc = render_one(path, args.width, args.spp, args.seed, args.profile)
+            img, s, tc = render_one(path, args.width, args.spp, args.seed, args.profile, args.jobs)
             for _ in range(args.repeat - 1):   # the machine may be shared: the fastest run is the least disturbed
-                _, s2, _ = render_one(path, args.width, args.spp, args.seed)
+                _, s2, _ = render_one(path, args.width, args.spp, args.seed, jobs=args.jobs)
                 s = s2 if s2.time_s < s.time_s else s
             diff = ""
             if args.compare and os.path.exists(os.path.join(args.compare, label + ".npy")):

@@ -85,26 +85,134 @@ def handle_errors(fn: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+# ---- options every command shares ------------------------------------------------------------------
+
+class FiniteFloat(click.FloatRange):
+    """A float option that refuses ``nan`` and ``inf`` (``float()`` accepts both, and ``nan``
+    passes every range check), optionally within a range as ``click.FloatRange``:
+    ``type=FiniteFloat()``, ``type=FiniteFloat(0, min_open=True)``."""
+
+    name = "float"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        import math
+        number = value if isinstance(value, float) else click.FLOAT.convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"'{value}' is not a finite number", param, ctx)
+        return super().convert(number, param, ctx)
+
+    def __repr__(self) -> str:
+        return "FiniteFloat" if self.min is None and self.max is None else f"FiniteFloat({self._describe_range()})"
+
+
+QUIET_HELP = "Print only the results: no progress, notes or summary lines."
+
+
+def quiet_option(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``-q/--quiet``, the same on every command (see QUIET_HELP); passes ``quiet``."""
+    return click.option("-q", "--quiet", is_flag=True, help=QUIET_HELP)(fn)
+
+
+def jobs_option(help: str = "Parallel jobs (processes).", default: int = 1) -> Callable[..., Any]:
+    """``-j/--jobs N`` (at least 1) for commands with parallel work; passes ``jobs``."""
+    return click.option("-j", "--jobs", type=click.IntRange(1), default=default, show_default=True, help=help)
+
+
+def output_format_option(*formats: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """``--output-format text|json|...`` (default text) and ``--json``, its alias for
+    ``--output-format json``; the command gets ``output_format`` only."""
+    def decorate(fn: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(fn)
+        def wrapper(*args: Any, output_format: str | None, as_json: bool, **kwargs: Any) -> Any:
+            if as_json and output_format not in (None, "json"):
+                raise click.UsageError(f"--json and --output-format {output_format} exclude each other")
+            return fn(*args, output_format="json" if as_json else output_format or "text", **kwargs)
+        wrapper = click.option("--json", "as_json", is_flag=True,
+                               help="Same as --output-format json.")(wrapper)
+        return click.option("--output-format", type=click.Choice(list(formats)), default=None,
+                            help=f"How to print the results: {', '.join(formats)} [default: text].")(wrapper)
+    return decorate
+
+
+def _finite(value: Any) -> Any:
+    """``value`` with every NaN or infinity replaced by None: JSON has no NaN (``json.dumps``
+    would write a bare ``NaN``, which no JSON parser reads)."""
+    import math
+    import numbers
+    if isinstance(value, bool) or value is None or isinstance(value, (int, str)):
+        return value
+    if isinstance(value, numbers.Real):
+        number = float(value)
+        return number if math.isfinite(number) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if hasattr(value, "tolist"):      # NumPy arrays and scalars
+        return _finite(value.tolist())
+    return value
+
+
+def dumps_json(value: Any) -> str:
+    """The JSON every command prints: indented, NaN and infinity as null, anything else that is not
+    JSON as its text."""
+    return json.dumps(_finite(value), indent=2, default=lambda v: _finite(v) if hasattr(v, "tolist") else str(v),
+                      allow_nan=False)
+
+
+MAIN_EPILOG = """\b
+Exit codes (every command):
+  0    clean: nothing found, all work done
+  1    findings (lint, fmt --check/--diff, verify, assets --missing/--check)
+       or failed work
+  2    usage or input errors: a bad option, an unreadable or invalid file,
+       a missing optional extra
+  130  interrupted (Ctrl-C); 128+N: stopped by signal N (SIGTERM: 143);
+       either way no half-written output is left behind
+
+\b
+Shell completion (bash; zsh_source and fish_source for zsh and fish):
+  eval "$(_VRTOOL_COMPLETE=bash_source vrtool)"
+
+\b
+Environment:
+  VRTOOL_DEBUG=1            the traceback of an internal error
+  VRTOOL_MAX_DECODED_BYTES  the bytes one load may decode (default: 64x the
+                            scene's text, at least 1 GiB, at most half the RAM)
+
+Every command: vrtool COMMAND --help.
+"""
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]}, epilog=MAIN_EPILOG)
 @click.version_option(__version__, prog_name="vrtool")
 def main() -> None:
-    """vrtool: lossless .vrscene tools for V-Ray pipelines."""
+    """vrtool: lossless .vrscene tools for V-Ray pipelines: inspect, format, verify, check
+    (lint), remap assets, convert meshes to .vrmesh proxies and render validation images.
 
-
-@main.command()
-@click.argument("scene", type=click.Path(dir_okay=False))
-@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-@click.option("--no-includes", is_flag=True, help="Do not read #include'd files.")
-@handle_errors
-def info(scene: str, as_json: bool, no_includes: bool) -> None:
-    """Summarise SCENE: plugins by type, V-Ray version, includes, geometry totals, assets, frames.
-
-    Geometry totals come from payload headers: no payload is decoded.
+    Options common to the commands: --output-format text|json (--json for short) where there is
+    machine output, -q/--quiet (only the results) on every command, --jobs N for parallel work.
     """
+
+
+@main.command(short_help="Summarise a scene or a .vrmesh.")
+@click.argument("scene", type=click.Path(dir_okay=False))
+@output_format_option("text", "json")
+@click.option("--no-includes", is_flag=True, help="Do not read #include'd files.")
+@quiet_option
+@handle_errors
+def info(scene: str, output_format: str, no_includes: bool, quiet: bool) -> None:
+    """Summarise SCENE: plugins by type, V-Ray version, includes, geometry totals, assets, frames
+    (a .vrmesh: its header, as convert --info).
+
+    Geometry totals come from payload headers: no payload is decoded. In JSON, a value that is not
+    a finite number (an infinite key time) is null.
+    """
+    as_json = output_format == "json"
     if scene.lower().endswith(".vrmesh"):
         from .vray.vrmesh import read_vrmesh
         data = read_vrmesh(scene).summary()
-        click.echo(json.dumps(data, indent=2, default=str) if as_json else _summary_text(scene, data))
+        click.echo(dumps_json(data) if as_json else _summary_text(scene, data))
         return
     from .parse.info import scene_info
     from .vray.files import param_refs
@@ -113,7 +221,7 @@ def info(scene: str, as_json: bool, no_includes: bool) -> None:
               for r in param_refs(loaded, unread=True)]
     summary = scene_info(loaded, assets=assets)
     if as_json:
-        click.echo(json.dumps(summary.to_dict(), indent=2))
+        click.echo(dumps_json(summary.to_dict()))
         return
     h = summary.header
     click.echo(f"{scene}: {summary.plugin_count} plugins in {summary.block_count} blocks, "
@@ -139,14 +247,15 @@ def info(scene: str, as_json: bool, no_includes: bool) -> None:
         click.echo(f"    {t:<{width}}  {n}")
 
 
-@main.command()
+@main.command(short_help="Format scenes canonically.")
 @click.argument("scenes", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("--check", is_flag=True, help="Exit 1 when a file would change; write nothing.")
 @click.option("--diff", "show_diff", is_flag=True,
               help="Print a unified diff of what would change; exit 1 if anything would; write nothing.")
-@click.option("--in-place", "in_place", is_flag=True, help="Rewrite the files in place.")
+@click.option("--in-place", "in_place", is_flag=True, help="Rewrite the files in place (atomically).")
+@quiet_option
 @handle_errors
-def fmt(scenes: tuple[str, ...], check: bool, show_diff: bool, in_place: bool) -> None:
+def fmt(scenes: tuple[str, ...], check: bool, show_diff: bool, in_place: bool, quiet: bool) -> None:
     """Format SCENES canonically: blocks one blank line apart, '  name=value;' one per line,
     comments kept, payloads and number literals untouched.
 
@@ -179,7 +288,8 @@ def fmt(scenes: tuple[str, ...], check: bool, show_diff: bool, in_place: bool) -
             click.echo(unified(path, text, formatted), nl=False)
         elif in_place:
             atomic_write_text(path, formatted)
-            click.echo(f"reformatted {path}", err=True)
+            if not quiet:
+                click.echo(f"reformatted {path}", err=True)
     if not check and not in_place and not show_diff:
         text = read_text(scenes[0])
         click.echo(format_document(parse_document(text, scenes[0])), nl=False)
@@ -187,38 +297,48 @@ def fmt(scenes: tuple[str, ...], check: bool, show_diff: bool, in_place: bool) -
         sys.exit(EXIT_FINDINGS)
 
 
-@main.command()
+@main.command(short_help="Check that scenes read and round-trip byte for byte.")
 @click.argument("scenes", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@output_format_option("text", "json")
+@click.option("-q", "--quiet", is_flag=True, help="Print only the files that do not round-trip.")
 @handle_errors
-def verify(scenes: tuple[str, ...]) -> None:
+def verify(scenes: tuple[str, ...], output_format: str, quiet: bool) -> None:
     """Read SCENES strictly, decode every payload, and check that writing gives each file back
     byte for byte. Exit 1 if any file does not round-trip."""
     bad = 0
+    report = []
     for path in scenes:
         t0 = time.perf_counter()
         scene = load(path, follow_includes=True)
         values = scene.decode_all()
-        same = all(_same_as_disk(doc) for doc in scene.documents)
+        differs = [doc.path for doc in scene.documents if not _same_as_disk(doc)]
         dt = time.perf_counter() - t0
         size = sum(len(d.text) for d in scene.documents)
-        status = "ok" if same else "DIFFERS"
-        bad += not same
-        click.echo(f"{path}: {status}: {len(scene)} plugins, {values} values decoded, "
-                   f"{len(scene.documents)} file(s), {size / 1e6:.2f} MB in {dt:.2f} s")
+        bad += bool(differs)
+        report.append({"path": path, "ok": not differs, "plugins": len(scene), "values_decoded": values,
+                       "files": [d.path for d in scene.documents], "differs": differs, "bytes": size})
+        if output_format == "text" and (differs or not quiet):
+            click.echo(f"{path}: {'DIFFERS' if differs else 'ok'}: {len(scene)} plugins, {values} values decoded, "
+                       f"{len(scene.documents)} file(s), {size / 1e6:.2f} MB in {dt:.2f} s")
+    if output_format == "json":
+        click.echo(dumps_json(report))
     if bad:
         sys.exit(EXIT_FINDINGS)
 
 
-@main.command()
+@main.command(short_help="Show a plugin's parameters, list or search plugins.")
 @click.argument("plugin", required=False)
 @click.option("--list", "list_all", is_flag=True, help="List every plugin type vrtools knows.")
 @click.option("--category", help="With --list: only this category (light, brdf, material, settings, ...).")
-@click.option("--search", "word", help="Plugins and parameters whose names contain WORD.")
-@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.option("--search", "word", metavar="WORD", help="Plugins and parameters whose names contain WORD; exit 1 if none.")
+@output_format_option("text", "json")
+@quiet_option
 @handle_errors
-def schema(plugin: str | None, list_all: bool, category: str | None, word: str | None, as_json: bool) -> None:
+def schema(plugin: str | None, list_all: bool, category: str | None, word: str | None, output_format: str,
+           quiet: bool) -> None:
     """Show PLUGIN's parameters (type, default, enum values, range, unit), like plgparams."""
     from .schema import describe
+    as_json = output_format == "json"
     from .schema.spec import plugin_names, search, spec, suggest_plugins
     if sum(bool(x) for x in (plugin, list_all, word)) != 1:
         raise click.UsageError("give one of PLUGIN, --list or --search WORD")
@@ -231,8 +351,8 @@ def schema(plugin: str | None, list_all: bool, category: str | None, word: str |
             cats = sorted({s.category.lower() for s in specs if s is not None})
             _fail_input(f"vrtool: no plugins in category '{category}'; categories: {', '.join(cats)}")
         if as_json:
-            click.echo(json.dumps([{"name": s.name, "category": s.category, "current": s.current,
-                                    "deprecated": s.deprecation is not None} for s in rows], indent=2))
+            click.echo(dumps_json([{"name": s.name, "category": s.category, "current": s.current,
+                                    "deprecated": s.deprecation is not None} for s in rows]))
         else:
             for s in rows:
                 mark = "" if s.current else "  (legacy)"
@@ -242,7 +362,7 @@ def schema(plugin: str | None, list_all: bool, category: str | None, word: str |
     if word:
         hits = search(word)
         if as_json:
-            click.echo(json.dumps([{"plugin": p, "param": q} for p, q in hits], indent=2))
+            click.echo(dumps_json([{"plugin": p, "param": q} for p, q in hits]))
         else:
             for p, q in hits:
                 click.echo(p if q is None else f"{p}.{q}")
@@ -257,7 +377,7 @@ def schema(plugin: str | None, list_all: bool, category: str | None, word: str |
         _fail_input(f"vrtool: unknown plugin '{plugin}'{hint}")
     assert s is not None
     if as_json:
-        click.echo(json.dumps(describe.plugin_dict(s), indent=2))
+        click.echo(dumps_json(describe.plugin_dict(s)))
     else:
         click.echo("\n".join(describe.plugin_text(s)))
 
@@ -270,6 +390,10 @@ def _summary_text(path: str, data: dict) -> str:
 
 
 def _mesh_inputs(paths: tuple[str, ...]) -> list[str]:
+    """Convert's inputs: files as given, folders as their mesh files (sorted), and quoted
+    wildcards (``'in/*.obj'``, as ply2vrmesh takes them) expanded in lexical order; a pattern that
+    matches nothing is kept, so that reading it names it."""
+    import glob
     from pathlib import Path
     from .convert.pipeline import is_mesh_input
     out: list[str] = []
@@ -277,9 +401,21 @@ def _mesh_inputs(paths: tuple[str, ...]) -> list[str]:
         path = Path(p)
         if path.is_dir():
             out.extend(str(f) for f in sorted(path.iterdir()) if f.is_file() and is_mesh_input(f.name))
+        elif not path.exists() and glob.has_magic(p):
+            hits = sorted(glob.glob(p))
+            out.extend(h for h in hits if os.path.isfile(h)) if hits else out.append(p)
         else:
             out.append(p)
     return out
+
+
+def _is_output_folder(out: str, n_inputs: int) -> bool:
+    """Whether OUT names a folder: an existing one, one written with a trailing separator, or,
+    with several inputs, a name without an extension (created when missing)."""
+    from pathlib import Path
+    if Path(out).is_dir() or out.endswith(("/", os.sep)):
+        return True
+    return n_inputs > 1 and Path(out).suffix == "" and not Path(out).exists()
 
 
 def _frame_range(ctx: click.Context, param: click.Parameter, value: str | None) -> tuple[float, float] | None:
@@ -331,38 +467,159 @@ def _convert_one(job: tuple[list[str], str, Any, bool]) -> list[Any]:
             bar.close()
 
 
-@main.command()
+def _convert_job(job: tuple[list[str], str, Any, bool]) -> tuple[list[Any], str | None]:
+    """One batch job, its input error caught: (results, None) or ([], the message naming the
+    file). The same in this process (``--jobs 1``) and in a worker (``--jobs 2``), so a bad file
+    in a batch is reported and skipped the same way by both."""
+    from .convert.mesh import MeshError
+    try:
+        return _convert_one(job), None
+    except MeshError as err:
+        return [], str(err)
+    except OSError as err:
+        return [], f"vrtool: {err}"
+
+
+def _mesh_info(path: str, options: Any) -> dict[str, Any]:
+    """``--info`` of one input: a .vrmesh's voxel summary, else each frame's meshes as read."""
+    from .convert.pipeline import read_meshes
+    from .convert.codes import Notes
+    if path.lower().endswith(".vrmesh"):
+        from .vray.vrmesh import read_vrmesh
+        return {"file": path, "format": "vrmesh", **read_vrmesh(path).summary()}
+    notes = Notes(strict=options.strict)
+    frames = read_meshes(path, options, notes=notes)
+    meshes = []
+    for i, frame in enumerate(frames):
+        for m in frame:
+            lo, hi = m.positions.min(axis=0), m.positions.max(axis=0)
+            meshes.append({"frame": i, "name": m.name, "polygons": m.face_count,
+                           "triangles": int((m.face_sizes - 2).sum()), "vertices": len(m.positions),
+                           "normals": m.normals is not None,
+                           "channels": [{"name": c.name, "kind": c.kind} for c in m.channels],
+                           "materials": list(m.material_names), "bbox": [lo.tolist(), hi.tolist()],
+                           "up_axis": m.up_axis, "meters_per_unit": m.meters_per_unit})
+    return {"file": path, "format": os.path.splitext(path)[1].lstrip(".").lower(), "frames": len(frames),
+            "meshes": meshes, "notes": [{"code": d.code, "message": d.message} for d in notes]}
+
+
+def _xyz(v: Any) -> str:
+    return "(" + ", ".join(f"{float(x):.6g}" for x in v) + ")"
+
+
+def _mesh_info_text(info: dict[str, Any]) -> str:
+    """``--info`` as readable lines (no Python reprs)."""
+    path = info["file"]
+    if info["format"] == "vrmesh":
+        lines = [f"{path}: .vrmesh, {info.get('frames', 1)} frame(s)"]
+        for fr in info.get("frame_info") or []:
+            box = fr.get("bbox")
+            lines.append(f"  frame {fr['frame']}: {fr['faces']} triangles, {fr['vertices']} vertices, "
+                         f"{fr['geometry_voxels']} geometry voxels, preview {fr['preview_faces']} faces, normals "
+                         f"{'yes' if fr.get('normals') else 'no'}")
+            chans = ", ".join(f"{c.get('name') or c.get('index')}" for c in fr.get("map_channels") or []) or "none"
+            mats = ", ".join(f"{m['id']} {m['name'] or '(unnamed)'}" for m in fr.get("materials") or []) or "none"
+            lines.append(f"    map channels: {chans}")
+            lines.append(f"    materials: {mats}")
+            if box:
+                lines.append(f"    bbox: {_xyz(box[0])} to {_xyz(box[1])}")
+        return "\n".join(lines)
+    lines = [f"{path}: {info['format']}, {info['frames']} frame(s), {len(info['meshes'])} mesh(es)"]
+    for m in info["meshes"]:
+        chans = ", ".join(f"{c['name']} ({c['kind']})" for c in m["channels"]) or "none"
+        lines.append(f"  frame {m['frame']} '{m['name']}': {m['polygons']} polygons ({m['triangles']} triangles), "
+                     f"{m['vertices']} vertices, normals {'yes' if m['normals'] else 'no'}")
+        lines.append(f"    map channels: {chans}")
+        lines.append(f"    materials: {', '.join(m['materials']) or 'none'}")
+        lines.append(f"    bbox: {_xyz(m['bbox'][0])} to {_xyz(m['bbox'][1])}"
+                     + (f", +{m['up_axis']} up" if m["up_axis"] else "")
+                     + (f", {m['meters_per_unit']:g} m per unit" if m["meters_per_unit"] else ""))
+    for n in info["notes"]:
+        lines.append(f"  note: {n['message']}")
+    return "\n".join(lines)
+
+
+CONVERT_EPILOG = """\b
+Up axis: without --up the axes stay as the file has them (as ply2vrmesh
+  does; a note says when the file declares +Y up). V-Ray itself has no up
+  axis: give --up z for scenes of Z-up hosts (3ds Max, Blender, SketchUp,
+  Rhino, Cinema 4D... exported .vrscene), --up y for Y-up ones (Maya,
+  Houdini).
+\b
+Dirty input: what has one obvious repair is repaired, each repair a note
+  with the file, line and count (faces with fewer than 3 corners dropped,
+  UVs or normals whose indices are out of range dropped, NaN colours and UVs
+  set to 0, PLY values beyond the header ignored); the summary line counts
+  them. --strict refuses such input instead (exit 2, nothing written). NaN
+  positions a face uses, vertex indices past the vertex count and
+  truncated binary files are errors either way.
+\b
+Batch: an OUT folder (existing, ending in '/', or, with several inputs, a
+  name without an extension) is created and gets one file per input;
+  quoted wildcards ('in/*.obj') are expanded. A bad file is reported and
+  the others are converted (the same with any --jobs); the exit code is 2
+  if any input failed.
+"""
+
+
+@main.command(epilog=CONVERT_EPILOG)
 @click.argument("paths", nargs=-1, required=True)
-@click.option("--info", "info_only", is_flag=True, help="Describe the inputs (like ply2vrmesh -info); write nothing.")
-@click.option("--up", type=click.Choice(["y", "z"]), help="Up axis of the output (V-Ray's default is z).")
-@click.option("--source-up", type=click.Choice(["y", "z"]), help="Up axis of the input when the file does not say.")
-@click.option("--flip", type=click.Choice(["flipYZ", "flipYPosZ", "flipXPosZ"]), help="ply2vrmesh's axis flips; the winding stays correct.")
-@click.option("--scale", type=float, default=1.0, show_default=True)
-@click.option("--fps", type=click.FloatRange(0, min_open=True), default=None,
-              help="Frame rate turning velocities stored per second (Houdini, Alembic without a frame time) into per frame; default 24.")
-@click.option("--meters-per-unit", type=float, help="Convert the units a file declares (USD, glTF, .vrscene) to this.")
-@click.option("--smooth-angle", type=float, help="Compute smoothed normals where the input has none.")
+@click.option("--info", "info_only", is_flag=True,
+              help="Describe the inputs (like ply2vrmesh -info) and write nothing; --output-format json for JSON.")
+@click.option("--up", type=click.Choice(["y", "z"]),
+              help="Rotate the mesh so that this axis is up (from the file's up axis, or --source-up). Default: "
+                   "keep the file's axes (see below).")
+@click.option("--source-up", type=click.Choice(["y", "z"]),
+              help="Up axis of the input when the file does not say (OBJ, PLY); used with --up.")
+@click.option("--flip", type=click.Choice(["flipYZ", "flipYPosZ", "flipXPosZ"]),
+              help="ply2vrmesh's axis flips; the winding stays correct.")
+@click.option("--scale", type=FiniteFloat(), default=1.0, show_default=True,
+              help="Multiply every position (and velocity) by this factor.")
+@click.option("--fps", type=FiniteFloat(0, min_open=True), default=None,
+              help="Frame rate turning velocities stored per second (Houdini, PLY, Alembic without a frame time) "
+                   "into per frame; default 24.")
+@click.option("--velocity", "velocity", metavar="NAME",
+              help="Read velocities from this attribute (ply2vrmesh -velocityAttrName): a Houdini point "
+                   "attribute (default 'v'), PLY vertex properties NAMEx NAMEy NAMEz (or NAME_x ...). USD, "
+                   "Alembic, glTF and .vrscene velocities come from the format's own field.")
+@click.option("--meters-per-unit", type=FiniteFloat(0, min_open=True),
+              help="Convert the units a file declares (USD, glTF, .vrscene) to this.")
+@click.option("--smooth-normals", is_flag=True,
+              help="Compute smoothed normals where the input has none (ply2vrmesh -smoothNormals), at "
+                   "--smooth-angle (default 30 degrees).")
+@click.option("--smooth-angle", type=FiniteFloat(0, 180), metavar="DEGREES",
+              help="Crease angle of --smooth-normals; implies it (ply2vrmesh -smoothAngle).")
 @click.option("--flip-normals", is_flag=True, help="Turn the mesh inside out (winding and normals).")
 @click.option("--flip-vertex-normals", is_flag=True, help="Negate the stored normals only (-flipVertexNormals).")
 @click.option("--flip-face-normals", is_flag=True, help="Reverse the winding only (-flipFaceNormals).")
-@click.option("--weld", type=float, help="Merge vertices closer than this (0 merges exact duplicates).")
+@click.option("--weld", type=FiniteFloat(0), help="Merge vertices closer than this (0 merges exact duplicates).")
 @click.option("--unwrap", is_flag=True, help="Add a UV channel made by xatlas.")
 @click.option("--clean", is_flag=True, help="Drop duplicate triangles (degenerate ones are always dropped).")
+@click.option("--strict", is_flag=True,
+              help="Refuse dirty input instead of repairing it: every repair is an error (exit 2, nothing written).")
 @click.option("--append", is_flag=True, help="Add the frames to an existing .vrmesh (ply2vrmesh -append).")
 @click.option("--map-channel", type=click.IntRange(0, 999), default=1, show_default=True,
               help="Index of the first UV map channel written; more UV sets follow (0 for Maya).")
 @click.option("--merge-files", is_flag=True, help="Several inputs into one frame (one merged mesh) instead of one frame each.")
+@click.option("--merge-voxels", is_flag=True,
+              help="ply2vrmesh -mergeVoxels (merge a file's objects before voxelizing): what vrtool always does, "
+                   "so the flag changes nothing; --per-node writes one file per object instead.")
 @click.option("--one-frame-per-file", is_flag=True,
               help="One file per frame (inputs, USD time samples, .vrmesh or --vrscene-frames frames): OUT_0001.vrmesh ...")
 @click.option("--padding", type=click.IntRange(1, 12), default=4, show_default=True,
               help="Digits of the frame number in --one-frame-per-file names.")
 @click.option("--frame", "first_frame", type=int, default=1, show_default=True,
               help="Number of the first --one-frame-per-file file.")
-@click.option("--unwrap-max-faces", type=int, default=2_000_000, show_default=True)
-@click.option("--faces-per-voxel", type=int, default=10000, show_default=True)
-@click.option("--preview-faces", type=int, default=9973, show_default=True)
-@click.option("--preview-type", type=click.Choice(["face_sampling", "edge_collapse"]), default="face_sampling",
-              show_default=True)
+@click.option("--unwrap-max-faces", type=click.IntRange(1), default=2_000_000, show_default=True,
+              help="--unwrap refuses meshes with more triangles than this (xatlas time and memory grow fast).")
+@click.option("--faces-per-voxel", type=click.IntRange(1), default=10000, show_default=True,
+              help="Most triangles in one .vrmesh voxel (ply2vrmesh -facesPerVoxel): V-Ray loads voxels on demand.")
+@click.option("--preview-faces", type=click.IntRange(0), default=9973, show_default=True,
+              help="Triangles in the .vrmesh preview voxel that viewports draw (ply2vrmesh -previewFaces).")
+@click.option("--preview-type", type=click.Choice(["face_sampling", "clustering", "edge_collapse", "combined"]),
+              default="face_sampling", show_default=True,
+              help="How the preview is made: evenly spaced source triangles; vertex clustering on a grid; quadric "
+                   "edge collapse (pymeshlab); clustering then edge collapse, for very large meshes.")
 @click.option("--node", help="From a .vrscene: the Node or GeomStaticMesh to convert (default: all meshes).")
 @click.option("--apply-transform", is_flag=True, help="From a .vrscene: bake the Node transform.")
 @click.option("--vrscene-frames", callback=_frame_range, metavar="A-B",
@@ -374,23 +631,27 @@ def _convert_one(job: tuple[list[str], str, Any, bool]) -> list[Any]:
 @click.option("--proxy-node", help="To .vrscene: a Node whose GeomMeshFile loads this .vrmesh path.")
 @click.option("--format", "out_format", type=click.Choice(["vrmesh", "vrscene", "obj", "ply", "glb"]),
               default="vrmesh", show_default=True, help="Output format when OUT is a folder (batch).")
-@click.option("--jobs", type=int, default=1, show_default=True, help="Parallel conversions in a batch.")
-@click.option("-q", "--quiet", is_flag=True)
+@jobs_option("Parallel conversions in a batch (an OUT folder).")
+@output_format_option("text", "json")
+@quiet_option
 @handle_errors
 def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: str | None, flip: str | None,
-            scale: float, fps: float | None, meters_per_unit: float | None, smooth_angle: float | None,
+            scale: float, fps: float | None, velocity: str | None, meters_per_unit: float | None,
+            smooth_normals: bool, smooth_angle: float | None,
             flip_normals: bool, flip_vertex_normals: bool, flip_face_normals: bool,
-            weld: float | None, unwrap: bool, clean: bool, append: bool, map_channel: int, merge_files: bool,
-            one_frame_per_file: bool, padding: int, first_frame: int,
+            weld: float | None, unwrap: bool, clean: bool, strict: bool, append: bool, map_channel: int,
+            merge_files: bool, merge_voxels: bool, one_frame_per_file: bool, padding: int, first_frame: int,
             unwrap_max_faces: int, faces_per_voxel: int, preview_faces: int,
             preview_type: str, node: str | None, apply_transform: bool,
             vrscene_frames: tuple[float, float] | None, whole_scene: bool, per_node: bool, no_nodes: bool,
-            proxy_node: str | None, out_format: str, jobs: int, quiet: bool) -> None:
+            proxy_node: str | None, out_format: str, jobs: int, output_format: str, quiet: bool) -> None:
     """Convert meshes: IN... OUT. OBJ, PLY, glTF/GLB, USD, Alembic, Houdini .geo/.bgeo, .vrscene and .vrmesh in; .vrmesh,
-    .vrscene (GeomStaticMesh), OBJ, PLY and GLB out. Several inputs into one .vrmesh make frames;
-    an OUT folder converts each input on its own (with --jobs)."""
+    .vrscene (GeomStaticMesh), OBJ (+ .mtl), PLY and GLB out, keeping materials, normals and UVs.
+    Several inputs into one .vrmesh make frames; an OUT folder converts each input on its own (with --jobs)."""
     from pathlib import Path
-    from .convert.pipeline import ConvertOptions, read_meshes
+    from .convert.pipeline import ConvertOptions
+    if smooth_normals and smooth_angle is None:
+        smooth_angle = 30.0
     options = ConvertOptions(up=up, source_up=source_up, flip=flip, scale=scale, fps=fps, meters_per_unit=meters_per_unit,
                              smooth_angle=smooth_angle, flip_normals=flip_normals, weld=weld, unwrap=unwrap,
                              unwrap_max_faces=unwrap_max_faces, faces_per_voxel=faces_per_voxel,
@@ -400,22 +661,15 @@ def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: 
                              flip_vertex_normals=flip_vertex_normals, flip_face_normals=flip_face_normals,
                              map_channel=map_channel, merge_files=merge_files,
                              one_frame_per_file=one_frame_per_file, padding=padding, frame=first_frame,
-                             vrscene_frames=vrscene_frames, whole_scene=whole_scene)
+                             vrscene_frames=vrscene_frames, whole_scene=whole_scene, strict=strict,
+                             velocity=velocity)
+    as_json = output_format == "json"
     if info_only:
-        for path in _mesh_inputs(paths):
-            if path.lower().endswith(".vrmesh"):
-                from .vray.vrmesh import read_vrmesh
-                click.echo(_summary_text(path, read_vrmesh(path).summary()))
-                continue
-            frames = read_meshes(path, options)
-            for i, meshes in enumerate(frames):
-                for m in meshes:
-                    lo, hi = m.positions.min(axis=0), m.positions.max(axis=0)
-                    chans = ", ".join(f"{c.name} ({c.kind})" for c in m.channels) or "none"
-                    click.echo(f"{path}: frame {i}: '{m.name}': {m.face_count} polygons, {len(m.positions)} "
-                               f"vertices, normals {'yes' if m.normals is not None else 'no'}, channels: {chans}, "
-                               f"materials: {', '.join(m.material_names) or 'none'}, "
-                               f"bbox {lo.tolist()} - {hi.tolist()}")
+        infos = [_mesh_info(path, options) for path in _mesh_inputs(paths)]
+        if as_json:
+            click.echo(dumps_json(infos))
+        else:
+            click.echo("\n".join(_mesh_info_text(i) for i in infos))
         return
     if len(paths) < 2:
         raise click.UsageError("give the input(s) and then the output: vrtool convert IN... OUT")
@@ -423,104 +677,202 @@ def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: 
     inputs = _mesh_inputs(tuple(ins))
     if not inputs:
         raise click.UsageError("no mesh files among the inputs")
-    if Path(out).is_dir():
+    if _is_output_folder(out, len(inputs)):
+        Path(out).mkdir(parents=True, exist_ok=True)
         jobs_list = [([i], str(Path(out) / f"{Path(i).stem}.{out_format}"), options, quiet) for i in inputs]
     else:
         jobs_list = [(inputs, out, options, quiet)]
+    results: list[Any] = []
+    failed: list[str] = []
     if jobs > 1 and len(jobs_list) > 1:
         jobs_list = [(i, o, opts, True) for i, o, opts, _ in jobs_list]    # no bars from parallel workers
         from concurrent.futures import ProcessPoolExecutor
         from .progress import terminal_bar
-        batch = terminal_bar(f"{len(jobs_list)} files, {jobs} jobs", quiet=quiet)
-        results = []
+        batch = terminal_bar(f"{len(jobs_list)} files, {jobs} jobs", quiet=quiet or as_json)
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             try:
-                for n, rs in enumerate(pool.map(_convert_one, jobs_list), 1):
+                for n, (rs, err) in enumerate(pool.map(_convert_job, jobs_list), 1):
                     results.extend(rs)
+                    if err is not None:
+                        failed.append(err)
+                        click.echo(err, err=True)
                     if batch is not None:
                         batch(f"{n}/{len(jobs_list)}", n / len(jobs_list))
             finally:
                 if batch is not None:
                     batch.close()
+    elif len(jobs_list) == 1:
+        results.extend(_convert_one(jobs_list[0]))       # one conversion: its error is the command's
     else:
-        results = []
         for n, job in enumerate(jobs_list, 1):
-            if len(jobs_list) > 1 and not quiet and sys.stderr.isatty():
+            if not quiet and not as_json and sys.stderr.isatty():
                 click.echo(f"[{n}/{len(jobs_list)}] {job[0][0]}", err=True)
-            results.extend(_convert_one(job))
-    if not quiet:
+            rs, err = _convert_job(job)
+            results.extend(rs)
+            if err is not None:
+                failed.append(err)
+                click.echo(err, err=True)
+    if as_json:
+        click.echo(dumps_json({"results": [r.to_dict() for r in results], "errors": failed}))
+    elif not quiet:
         for r in results:
             click.echo(r.summary())
             for note in r.notes:
                 click.echo(f"  note: {note.message}")
+    if failed:
+        if not quiet and not as_json:
+            click.echo(f"vrtool: {len(failed)} of {len(jobs_list)} input(s) failed", err=True)
+        sys.exit(EXIT_INPUT)
 
 
-@main.command()
+RENDER_EPILOG = """\b
+Sampling: with none of --spp, --time and --noise-threshold the scene
+  decides, as V-Ray does: SettingsImageSampler (fixed, adaptive, progressive: subdivs squared are
+  samples per pixel, its noise threshold, progressive_maxTime), or
+  SettingsRTEngine's stop conditions with --rt-engine; a scene with neither
+  renders 64 spp. Any of the three replaces the scene's stop conditions; a
+  scene whose settings never stop needs --spp or --time. The summary line
+  names what stopped the render. See docs/render-sampling.md.
+"""
+
+
+@main.command(short_help="Render a validation image of a scene.", epilog=RENDER_EPILOG)
 @click.argument("scene", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", required=True, multiple=True, type=click.Path(dir_okay=False),
-              help="out.exr (linear) or out.png; repeat to write several from one render")
-@click.option("--spp", type=click.IntRange(1), default=None, help="Samples per pixel (default 64 if no other limit).")
-@click.option("--time", "time_limit", type=click.FloatRange(0, min_open=True), default=None,
-              help="Stop after S seconds.")
-@click.option("--noise-threshold", type=click.FloatRange(0, min_open=True), default=None)
-@click.option("--width", type=click.IntRange(1), default=None)
-@click.option("--height", type=click.IntRange(1), default=None)
-@click.option("--region", type=int, nargs=4, default=None, metavar="X0 Y0 X1 Y1")
+              help="out.exr (linear, with alpha and AOV layers) or out.png (RGBA); repeat to write several "
+                   "from one render.")
+@click.option("--spp", type=click.IntRange(1), default=None,
+              help="Samples per pixel (exactly, or at most with --noise-threshold); replaces the scene's limits.")
+@click.option("--min-spp", type=click.IntRange(1), default=None,
+              help="Samples every pixel takes before its noise may stop it.")
+@click.option("--time", "time_limit", type=FiniteFloat(0, min_open=True), default=None,
+              help="Stop after S seconds; replaces the scene's limits.")
+@click.option("--noise-threshold", type=FiniteFloat(0, min_open=True), default=None,
+              help="Stop a pixel once its noise is below this (V-Ray's threshold scale); replaces the scene's "
+                   "limits.")
+@click.option("--rt-engine", is_flag=True,
+              help="Follow SettingsRTEngine's stop conditions (as V-Ray's -rtEngine) instead of "
+                   "SettingsImageSampler's.")
+@click.option("--width", type=click.IntRange(1), default=None, help="Image width (default: SettingsOutput's).")
+@click.option("--height", type=click.IntRange(1), default=None,
+              help="Image height (default: SettingsOutput's, or its aspect ratio with --width).")
+@click.option("--region", type=int, nargs=4, default=None, metavar="X0 Y0 X1 Y1",
+              help="Render only these pixels (default: SettingsOutput's region, else the whole image).")
 @click.option("--camera", default=None, help="RenderView name (as V-Ray's -camera).")
-@click.option("--seed", type=int, default=0, show_default=True)
-@click.option("-q", "--quiet", is_flag=True)
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed: the same seed, the same image.")
+@click.option("-j", "--jobs", type=click.IntRange(1), default=None,
+              help="Worker processes (default: one per core); the image is the same for any number.")
+@click.option("-q", "--quiet", is_flag=True, help="Print only the summary line: no progress, no warnings.")
 @click.option("--half", is_flag=True, help="EXR as 16-bit half floats (default: 32-bit float).")
+@click.option("--timestamp", is_flag=True,
+              help="Write the capture date (capDate) and render time into EXR files (default: neither, so the "
+                   "same render writes the same bytes).")
+@output_format_option("text", "json")
 @handle_errors
-def render(scene: str, output: tuple[str, ...], spp: int | None, time_limit: float | None, noise_threshold: float | None,
-           width: int | None, height: int | None, region: tuple[int, int, int, int] | None, camera: str | None,
-           seed: int, quiet: bool, half: bool) -> None:
-    """Render SCENE with the NumPy + embreex reference path tracer (for validation, not beauty)."""
+def render(scene: str, output: tuple[str, ...], spp: int | None, min_spp: int | None, time_limit: float | None,
+           noise_threshold: float | None, rt_engine: bool, width: int | None, height: int | None,
+           region: tuple[int, int, int, int] | None, camera: str | None, seed: int, jobs: int | None, quiet: bool,
+           half: bool, timestamp: bool, output_format: str) -> None:
+    """Render SCENE with the NumPy + embreex reference path tracer (for validation, not beauty).
+
+    Prints the warnings (what was approximated or left out) on stderr and a summary line on
+    stdout (with --output-format json: the summary and warnings as JSON).
+    """
     from .progress import terminal_bar
-    from .render import render_file, tune_malloc, write_outputs
+    from .render import default_jobs, render_file, tune_malloc, write_outputs
     tune_malloc()      # this is our own process: keep freed heap memory for reuse (~10% faster)
-    bar = terminal_bar("render", quiet=quiet)     # None off a terminal: no carriage returns in logs
+    as_json = output_format == "json"
+    bar = terminal_bar("render", quiet=quiet or as_json)   # None off a terminal: no carriage returns in logs
     try:
         result = render_file(scene, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, width=width,
                              height=height, region=tuple(region) if region else None, camera=camera, seed=seed,
-                             progress=bar)
+                             progress=bar, min_spp=min_spp, rt_engine=rt_engine,
+                             jobs=jobs if jobs is not None else default_jobs())
     finally:
         if bar is not None:
             bar.close()
-    write_outputs(result, list(output), half=half)
+    write_outputs(result, list(output), half=half, timestamp=timestamp)
+    if as_json:
+        click.echo(dumps_json({"scene": scene, **result.summary.to_dict()}))
+        return
     if not quiet:
         for warning in result.warnings:
             click.echo(f"warning: {warning.message}", err=True)
     click.echo(result.summary.line())
 
 
-@main.command()
-@click.argument("folder", required=False, type=click.Path(file_okay=False))
-@click.option("--spp", type=click.IntRange(1), default=16, show_default=True)
+@main.command(short_help="Compare two renders: error metrics, a heatmap, a pass/fail gate.")
+@click.argument("reference", type=click.Path(dir_okay=False))
+@click.argument("test", type=click.Path(dir_okay=False))
+@click.option("--heatmap", "heatmap_path", type=click.Path(dir_okay=False), default=None,
+              help="Write a false-colour image of the per-pixel relative error here (PNG).")
+@click.option("--heatmap-max", type=FiniteFloat(0, min_open=True), default=None,
+              help="The relative error shown as white in the heatmap (default: the 99th percentile).")
+@click.option("--max-rmse", type=FiniteFloat(0), default=None, help="Exit 1 when the RMSE exceeds this.")
+@click.option("--max-relmse", type=FiniteFloat(0), default=None,
+              help="Exit 1 when the relative MSE exceeds this.")
+@click.option("--max-flip", type=FiniteFloat(0), default=None,
+              help="Exit 1 when the mean FLIP error exceeds this (needs flip-evaluator).")
+@click.option("--min-ssim", type=FiniteFloat(-1, 1), default=None, help="Exit 1 when the SSIM is below this.")
+@click.option("--no-exposure-match", is_flag=True,
+              help="Compare the images as they are (default: TEST is scaled to REFERENCE's mean luminance).")
+@click.option("-q", "--quiet", is_flag=True, help="Print only the thresholds that fail.")
+@output_format_option("text", "json")
 @handle_errors
-def demo(folder: str | None, spp: int) -> None:
+def compare(reference: str, test: str, heatmap_path: str | None, heatmap_max: float | None, max_rmse: float | None,
+            max_relmse: float | None, max_flip: float | None, min_ssim: float | None, no_exposure_match: bool,
+            quiet: bool, output_format: str) -> None:
+    """Compare TEST with REFERENCE (EXR, PNG, any image OpenImageIO reads): per-channel mean ratio,
+    RMSE and relative MSE, SSIM and (with flip-evaluator installed) FLIP, after matching resolution
+    and exposure. Exit 1 when a --max-*/--min-* threshold fails, so it can gate a pipeline."""
+    from .render.compare import compare_files
+    res = compare_files(reference, test, match_exposure=not no_exposure_match, heatmap_path=heatmap_path,
+                        heatmap_scale=heatmap_max)
+    failed = res.exceeded(max_rmse=max_rmse, max_relmse=max_relmse, max_flip=max_flip, min_ssim=min_ssim)
+    if output_format == "json":
+        click.echo(dumps_json({**res.to_dict(), "failed": failed, "passed": not failed}))
+    elif not quiet:
+        for line in res.lines():
+            click.echo(line)
+    if output_format != "json":
+        for message in failed:
+            click.echo(f"compare: FAIL: {message}", err=True)
+    if failed:
+        sys.exit(EXIT_FINDINGS)
+
+
+@main.command(short_help="Run the whole toolchain on a mesh it makes itself.")
+@click.argument("folder", required=False, type=click.Path(file_okay=False))
+@click.option("--spp", type=click.IntRange(1), default=16, show_default=True,
+              help="Samples per pixel of the preview render.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing: only the files are written.")
+@handle_errors
+def demo(folder: str | None, spp: int, quiet: bool) -> None:
     """Run the toolchain on a mesh it makes itself: OBJ -> .vrmesh -> scene -> lint -> render.
     Files go to FOLDER (default ./vrtool_demo)."""
     from .demo import run_demo
     from .render import tune_malloc
     tune_malloc()
-    run_demo(folder, spp=spp, echo=click.echo)
+    run_demo(folder, spp=spp, echo=(lambda line: None) if quiet else click.echo)
 
 
-@main.group()
+@main.group(short_help="List and remap the files scenes reference.")
 def assets() -> None:
     """The files scenes reference (textures, proxies, IES profiles, #includes): list and remap."""
 
 
 @assets.command("list")
 @click.argument("scenes", nargs=-1, required=True, type=click.Path(dir_okay=False))
-@click.option("--json", "as_json", is_flag=True, help="Print JSON: one object per scene.")
+@output_format_option("text", "json")
 @click.option("--missing", "only_missing", is_flag=True, help="Only files that do not exist; exit 1 if any.")
+@quiet_option
 @handle_errors
-def assets_list(scenes: tuple[str, ...], as_json: bool, only_missing: bool) -> None:
+def assets_list(scenes: tuple[str, ...], output_format: str, only_missing: bool, quiet: bool) -> None:
     """List every file SCENES reference, where, and whether it exists (resolved as V-Ray does:
     relative to the scene's and the including file's folder, ${VAR}, VRAY_ASSETS_PATH, UDIM and
     frame patterns)."""
     from .assets import list_assets, load_scene, missing
+    as_json = output_format == "json"     # JSON: one object per scene
     found = 0
     report = []
     for path in scenes:
@@ -534,7 +886,7 @@ def assets_list(scenes: tuple[str, ...], as_json: bool, only_missing: bool) -> N
             for r in shown:
                 click.echo(str(r))
     if as_json:
-        click.echo(json.dumps(report, indent=2))
+        click.echo(dumps_json(report))
     if only_missing and found:
         sys.exit(EXIT_FINDINGS)
 
@@ -547,16 +899,18 @@ def assets_list(scenes: tuple[str, ...], as_json: bool, only_missing: bool) -> N
 @click.option("-o", "--output", type=click.Path(dir_okay=False), help="Write the remapped scene here.")
 @click.option("--in-place", "in_place", is_flag=True, help="Rewrite the scene and its changed includes.")
 @click.option("--check", is_flag=True, help="Exit 1 when any asset is missing after remapping.")
-@click.option("--json", "as_json", is_flag=True, help="Print the changes (and missing assets) as JSON.")
+@output_format_option("text", "json")
+@click.option("-q", "--quiet", is_flag=True, help="No summary line (the changes and missing assets are still printed).")
 @handle_errors
 def assets_remap(scene: str, maps: tuple[str, ...], output: str | None, in_place: bool, check: bool,
-                 as_json: bool) -> None:
+                 output_format: str, quiet: bool) -> None:
     """Rewrite path prefixes in SCENE's file parameters and #include lines (Windows and POSIX
     forms, either direction); nothing else in the files changes.
 
     Without -o or --in-place nothing is written: the changes are printed.
     """
     from .assets import list_assets, load_scene, missing, parse_mapping, remap, write_remapped
+    as_json = output_format == "json"     # JSON: the changes, the files written and the missing assets
     if output and in_place:
         raise click.UsageError("-o and --in-place exclude each other")
     mappings = [parse_mapping(m) for m in maps]
@@ -568,8 +922,8 @@ def assets_remap(scene: str, maps: tuple[str, ...], output: str | None, in_place
         target = output or (scene if in_place else None)
         lost = missing(list_assets(load_scene(target)) if target else list_assets(loaded, changes))
     if as_json:
-        click.echo(json.dumps({"changes": [c.to_dict() for c in changes], "written": written,
-                               "missing": [r.to_dict() for r in lost]}, indent=2))
+        click.echo(dumps_json({"changes": [c.to_dict() for c in changes], "written": written,
+                               "missing": [r.to_dict() for r in lost]}))
     else:
         for c in changes:
             click.echo(str(c))
@@ -577,8 +931,9 @@ def assets_remap(scene: str, maps: tuple[str, ...], output: str | None, in_place
             click.echo(str(r), err=True)
         files = len({c.file for c in changes})
         done = "wrote " + ", ".join(written) if written else "nothing written"
-        click.echo(f"{len(changes)} path(s) remapped in {files} file(s); {done}"
-                   + (f"; {len(lost)} asset(s) missing" if check else ""), err=True)
+        if not quiet:
+            click.echo(f"{len(changes)} path(s) remapped in {files} file(s); {done}"
+                       + (f"; {len(lost)} asset(s) missing" if check else ""), err=True)
     if lost:
         sys.exit(EXIT_FINDINGS)
 
@@ -587,7 +942,7 @@ def _codes(values: tuple[str, ...]) -> list[str]:
     return [c.strip() for v in values for c in v.split(",") if c.strip()]
 
 
-@main.command()
+@main.command(short_help="Check scenes against the lint rules; fix what is safe.")
 @click.argument("paths", nargs=-1, type=click.Path())
 @click.option("--select", multiple=True, help="Rules to run (codes, prefixes like VR3, names, ALL); comma-separated.")
 @click.option("--ignore", multiple=True, help="Rules to skip.")
@@ -599,15 +954,14 @@ def _codes(values: tuple[str, ...]) -> list[str]:
 @click.option("--fix", is_flag=True, help="Apply safe fixes in place.")
 @click.option("--unsafe-fixes", is_flag=True, help="With --fix or --diff: also apply fixes that change the render.")
 @click.option("--diff", is_flag=True, help="Show what the fixes would change; write nothing.")
-@click.option("--output-format", type=click.Choice(["text", "json", "sarif", "github"]), default="text",
-              show_default=True)
+@output_format_option("text", "json", "sarif", "github")
 @click.option("--statistics", is_flag=True, help="Print counts per rule instead of each finding (JSON with --output-format json).")
 @click.option("--list-rules", is_flag=True, help="List every rule and exit.")
 @click.option("--markdown", is_flag=True, help="With --list-rules: the docs/rules.md catalogue.")
 @click.option("--exit-zero", is_flag=True, help="Exit 0 even when there are findings.")
 @click.option("--fail-on", type=click.Choice(["info", "warning", "error"]), default="error", show_default=True,
               help="Lowest severity that makes the exit code 1.")
-@click.option("-q", "--quiet", is_flag=True, help="No summary line.")
+@click.option("-q", "--quiet", is_flag=True, help="Print only the findings: no summary line.")
 @handle_errors
 def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...], extend_select: tuple[str, ...],
          config_file: str | None, standalone: bool, fix: bool, unsafe_fixes: bool, diff: bool, output_format: str,

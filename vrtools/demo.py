@@ -108,13 +108,14 @@ def build_scene(proxy: str, *, width: int, height: int):
 
 
 def run_demo(folder: str | None = None, *, spp: int = 16, width: int = 320, height: int = 240,
-             echo: Callable[[str], None] = print) -> DemoResult:
-    """Every step, printing as it goes; returns what was written where."""
+             echo: Callable[[str], None] = print, jobs: int | None = None) -> DemoResult:
+    """Every step, printing as it goes; returns what was written where. The render uses ``jobs``
+    processes (default: one per core; the image is the same for any number)."""
     from .convert.pipeline import convert
     from .lint import LintConfig, lint_file
     from .lint.report import text as lint_text
     from .parse import dump
-    from .render import render_file, write_outputs
+    from .render import default_jobs, render_file, write_outputs
     out = Path(folder or "vrtool_demo").resolve()
     out.mkdir(parents=True, exist_ok=True)
     result = DemoResult(str(out))
@@ -137,7 +138,7 @@ def run_demo(folder: str | None = None, *, spp: int = 16, width: int = 320, heig
     for line in result.lint_lines:
         echo(f"             {line}")
     png, exr = out / "demo.png", out / "demo.exr"
-    render = render_file(str(scene_path), spp=spp, seed=1)
+    render = render_file(str(scene_path), spp=spp, seed=1, jobs=jobs if jobs is not None else default_jobs())
     write_outputs(render, [str(png), str(exr)])
     result.files["png"], result.files["exr"] = str(png), str(exr)
     echo(f"5. render    {render.summary.line()}")

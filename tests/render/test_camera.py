@@ -13,7 +13,7 @@ from vrtools.render import compile_scene, render_compiled
 from vrtools.render.camera import (Camera, Lens, circle_of_confusion, ev_exposure, physical_exposure,
                                    polygon_sample, white_balance_gain)
 
-from .scenes import base
+from .scenes import add_mesh, base, color, plane
 
 CORPUS = Path("/work/shared/corpus/vrscene/domemaster")
 
@@ -98,7 +98,7 @@ def test_domemaster_angular_fisheye(fov_angle: float) -> None:
 
 def test_domemaster_outside_the_circle_is_black() -> None:
     c = cam("domemaster", w=40, h=40, shader={"fov_angle": 180.0})
-    wgt = c.pixel_weight()
+    wgt = c.coverage()
     assert wgt[0, 0] == 0 and wgt[-1, -1] == 0 and wgt[0, -1] == 0 and wgt[20, 20] == 1
     yy, xx = np.mgrid[0:40, 0:40] + 0.5
     r = np.hypot(xx - 20, yy - 20) / 20
@@ -112,6 +112,32 @@ def test_domemaster_outside_the_circle_is_black() -> None:
     assert not any("not a plugin vrtools knows" in m for m in cs.warnings.messages)
     img = render_compiled(cs, spp=1).image
     assert img[0, 0].max() == 0 and img[8, 8].min() == pytest.approx(1.0)
+
+
+def test_domemaster_every_layer_is_black_outside_the_circle() -> None:
+    """Outside the circle no ray is traced: beauty, variance, alpha, albedo and normal are 0 and Z
+    is inf (nothing hit) in every pixel there; at the edge the layers are the samples inside (alpha =
+    the pixel's covered fraction within the noise of 64 samples)."""
+    s = base(32, 32, cam=Transform(np.eye(3), (0, 0, 0)))
+    s.add("DomemasterStereo", "lens", {"camera": 0, "fov_angle": 180.0})
+    v, f = plane(50.0)
+    add_mesh(s, "wall", v, f, "BRDFDiffuse", {"color": color(0.5)}, Transform(np.eye(3), (0, 0, -2)))
+    s.add("LightDome", "dome", {"color": Color(1, 1, 1), "dome_spherical": 1})
+    cs = compile_scene(s)
+    res = render_compiled(cs, spp=64, seed=2)
+    cov = cs.camera.coverage()
+    out = cov == 0
+    assert out.sum() > 150
+    for name, layer in (("beauty", res.image), ("variance", res.variance), ("alpha", res.aovs["alpha"]),
+                        ("albedo", res.aovs["albedo"]), ("normal", res.aovs["normal"])):
+        assert np.all(layer[out] == 0), name
+    assert np.all(np.isinf(res.aovs["depth"][out])) and np.all(res.spp[out] == 64)
+    yy, xx = np.mgrid[0:32, 0:32] + 0.5
+    inside = np.hypot(xx - 16, yy - 16) < 16 - 1.5          # whole pixels inside the circle
+    assert np.all(res.aovs["alpha"][inside] == 1) and res.image[inside].min() > 0
+    edge = (cov > 0) & (cov < 1)
+    a = res.aovs["alpha"][..., 0][edge]
+    assert np.abs(a - cov[edge]).max() < 4.5 * np.sqrt(0.25 / 64) + 1 / 16 and abs((a - cov[edge]).mean()) < 0.03
 
 
 def test_latlong_mono_and_zenith_mode() -> None:
@@ -281,8 +307,8 @@ def test_corpus_lens_shader_scenes_render(name: str) -> None:
     assert not any("not a plugin vrtools knows" in m for m in cs.warnings.messages)
     res = render_compiled(cs, spp=2)
     lum = res.image.mean(axis=2)
-    hit = res.aovs["depth"][..., 0] > 0
-    inside = cs.camera.pixel_weight() == 1
+    hit = np.isfinite(res.aovs["depth"][..., 0]) & (res.aovs["alpha"][..., 0] > 0)
+    inside = cs.camera.coverage() == 1
     assert (hit & inside).mean() > 0.3                 # the boxworld geometry is seen
     assert lum[hit & inside].max() > 0 and np.isfinite(lum).all()   # and lit: no longer all zero
     if cs.camera.projection == "domemaster":
@@ -294,12 +320,10 @@ def test_lens_positions_are_low_discrepancy_over_passes():
     (pixel, lens, and each pixel dimension against each lens dimension) puts 2 to 7 of the 256
     points in each cell of an 8 x 8 grid; independent samples leave empty cells and reach 9 in a
     typical cell maximum (7 or more in 99% of seeds)."""
-    from vrtools.render import _LENS, _R2
+    from vrtools.render.parallel import camera_u
     for seed in range(5):
-        shift = np.random.default_rng(seed).random(4)
-        steps = np.arange(1, 257)[:, None]
-        pix = np.mod(shift[:2] + steps * _R2, 1.0)
-        lens = np.mod(shift[2:] + steps * _LENS, 1.0)
+        u = camera_u(seed, np.full(256, 1234 + seed), np.arange(256))
+        pix, lens = u[:, :2], u[:, 2:]
         for a in (pix[:, 0], pix[:, 1]):
             for b in (lens[:, 0], lens[:, 1]):
                 for pts in (np.stack([a, b], 1), pix, lens):

@@ -1,5 +1,7 @@
-"""The render loop's rounds: several passes per wavefront for small images, chunks traced on a
-thread pool, results independent of the thread count and of the chunking's bookkeeping."""
+"""The render loop: rounds whose ends depend on the sampling settings only, pixels traced in pass
+order by any runner, so that the image is the same bit for bit for any split -- one process or
+several, any chunk size, any tiling (render_tile) -- and the chunking's bookkeeping loses or
+doubles no sample."""
 
 from __future__ import annotations
 
@@ -10,80 +12,109 @@ import pytest
 
 import vrtools
 import vrtools.render as R
-from vrtools.render import compile_scene, render_compiled
+import vrtools.render.parallel as P
+from vrtools.render import compile_scene, render_compiled, render_tile
 from vrtools.render.bsdf import affine2, cos_sin_2pi, finite3, max3, mean3, outer, rows, to_world
 from vrtools.render.integrator import PassStats
+from vrtools.render.sampling import Sampling
 
 CORNELL = os.path.join(os.path.dirname(__file__), "..", "..", "fixtures", "render", "cornell.vrscene")
 
 
-def test_image_does_not_depend_on_thread_count(monkeypatch: pytest.MonkeyPatch) -> None:
-    cs = compile_scene(vrtools.load(CORNELL), width=48, height=40)   # 1920 px: 3 passes = 2 chunks
-    images = []
-    for threads in (1, 2):
-        monkeypatch.setattr(R, "THREADS", threads)
-        res = render_compiled(cs, spp=3, seed=4)
-        images.append((res.image, res.aovs["depth"], res.summary.rays))
-    assert np.array_equal(images[0][0], images[1][0])
-    assert np.array_equal(images[0][1], images[1][1])
-    assert images[0][2] == images[1][2]      # the ray counter is exact under threads
-    assert images[0][0].mean() > 0
+def _same(a: R.RenderResult, b: R.RenderResult) -> None:
+    assert np.array_equal(a.image, b.image) and np.array_equal(a.variance, b.variance)
+    assert np.array_equal(a.spp, b.spp)
+    for key in a.aovs:
+        assert np.array_equal(a.aovs[key], b.aovs[key]), key
+    assert a.summary.rays == b.summary.rays          # the ray counter is exact across processes
+
+
+def test_image_does_not_depend_on_processes_or_chunks(monkeypatch: pytest.MonkeyPatch) -> None:
+    cs = compile_scene(vrtools.load(CORNELL), width=48, height=40)
+    one = render_compiled(cs, spp=6, seed=4)
+    assert one.image.mean() > 0 and not np.array_equal(one.image, render_compiled(cs, spp=6, seed=5).image)
+    monkeypatch.setattr(P, "CHUNK", 997)              # odd chunks cut passes and pixels anywhere
+    _same(one, render_compiled(cs, spp=6, seed=4))
+    monkeypatch.setattr(P, "CHUNK", 262144)
+    runner = P.ProcessRunner(cs, 64, 4, 2, 48 * 40)    # two forked workers, whatever the render's size
+    monkeypatch.setattr(P, "make_runner", lambda *a, **k: runner)
+    monkeypatch.setattr(R, "make_runner", lambda *a, **k: runner)
+    _same(one, render_compiled(cs, spp=6, seed=4, jobs=2))
+
+
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_tiles_are_the_whole_image_bit_for_bit(adaptive: bool) -> None:
+    """Any tiling (odd sizes, one pixel wide) of a fixed-spp or adaptive render gives the whole
+    render's pixels exactly: noise is judged at round ends that do not depend on the tile."""
+    cs = compile_scene(vrtools.load(CORNELL), width=40, height=24)
+    kw = {"spp": 64, "noise_threshold": 0.05} if adaptive else {"spp": 5}
+    whole = render_compiled(cs, seed=7, **kw)
+    if adaptive:
+        assert whole.summary.stopped_by == "noise" or whole.spp.min() < 64
+    got = {k: np.zeros_like(v) for k, v in [("image", whole.image), ("spp", whole.spp), *whole.aovs.items()]}
+    for tile in [(0, 0, 17, 9), (17, 0, 40, 9), (0, 9, 1, 24), (1, 9, 40, 24)]:
+        t = render_tile(cs, tile, seed=7, **kw)
+        x0, y0, x1, y1 = tile
+        got["image"][y0:y1, x0:x1] = t.image
+        got["spp"][y0:y1, x0:x1] = t.spp
+        for key, a in t.aovs.items():
+            got[key][y0:y1, x0:x1] = a
+    assert np.array_equal(got["image"], whole.image) and np.array_equal(got["spp"], whole.spp)
+    for key in whole.aovs:
+        assert np.array_equal(got[key], whole.aovs[key]), key
 
 
 def test_every_pixel_gets_every_pass() -> None:
     cs = compile_scene(vrtools.load(CORNELL), width=20, height=12)
     depth = {}
-    for spp in (1, 5, 37):      # 37 passes of 240 px: one round of 8880 rays in 2 chunks
+    for spp in (1, 5, 37):
         res = render_compiled(cs, spp=spp, seed=1)
         assert res.summary.spp == spp
         assert np.all(res.spp == spp)
         depth[spp] = res.aovs["depth"][..., 0]
     # the AOVs are sums over passes divided by the sample count: the camera distance of a pixel
     # barely depends on the jitter, so a piece added twice or lost would show as a 2x or 0.5x ratio
-    seen = depth[1] > 0
+    seen = np.isfinite(depth[1])
     for spp in (5, 37):
         ratio = np.median(depth[spp][seen] / depth[1][seen])
         assert 0.97 < ratio < 1.03, (spp, ratio)
 
 
-def test_round_passes_limits() -> None:
-    big = R.CHUNK * R.ROUND_CHUNKS
-    assert R._round_passes(big, 100, False, 0) == 1               # a full image: one pass per round
-    assert R._round_passes(big // 8, 100, False, 0) == 8          # small: several passes per wavefront
-    assert R._round_passes(big // 8, 3, False, 0) == 3            # never more than the passes left
-    assert R._round_passes(16, 1000, True, 10) == R.MIN_ADAPTIVE_SPP - 10   # stops at the first check
-    assert R._round_passes(16, 1000, True, 40) == 10              # then at most a quarter more
-    assert R._round_passes(16, 1000, True, 17) == 4
-    assert R._round_passes(16, 1000, False, 0, timed=True) == 1      # time limit: grow by a quarter
-    assert R._round_passes(16, 1000, False, 40, timed=True) == 10
+def test_round_ends_depend_on_the_settings_only() -> None:
+    assert list(R.round_ends(Sampling(max_spp=16))) == [1, 2, 4, 8, 16]
+    assert list(R.round_ends(Sampling(max_spp=40))) == [1, 2, 4, 8, 16, 32, 40]
+    ends = list(R.round_ends(Sampling(max_spp=1000, noise_threshold=0.01, first_check=12)))
+    assert ends[:5] == [1, 2, 4, 8, 12] and ends[-1] == 1000          # the first check is a round end
+    assert all(b - a <= max(1, a // 4) for a, b in zip(ends[4:], ends[5:]))   # then at most a quarter more
+    timed = R.round_ends(Sampling(max_spp=None, time_limit=1.0))
+    assert [next(timed) for _ in range(8)] == [1, 2, 4, 8, 16, 20, 25, 31]
 
 
 class _EchoTracer:
-    """Stands in for Tracer: radiance and depth = the pixel's index, to check that every piece of
-    a round lines pixels up with their own values."""
+    """Stands in for Tracer: radiance and depth = the pixel's index, the second channel the pass,
+    to check that every chunk lines pixels up with their own values."""
 
-    def trace(self, px, py, rng, stats, aov, camera_u, wave=None):  # type: ignore[no-untyped-def]
+    class accel:
+        rays = 0
+
+    def trace(self, px, py, sampler, stats, aov, camera_u, wave=None):  # type: ignore[no-untyped-def]
         stats.paths += len(px)
         pix = py * 7 + px
         aov["depth"][:, 0] = pix
-        return np.stack([pix.astype(float), camera_u[:, 0], np.zeros(len(px))], axis=1)
+        return np.stack([pix.astype(float), sampler.step.astype(float) - 1.0, np.ones(len(px))], axis=1)
 
 
-def test_round_pieces_line_up() -> None:
-    w, h = 7, 5
-    shift = np.zeros((w * h, 2))
+def test_chunks_line_up_with_their_pixels(monkeypatch: pytest.MonkeyPatch) -> None:
     active = np.array([0, 3, 4, 10, 11, 12, 20, 34])
-    k = 700                                   # 5600 rays: two chunks, cut inside a pass
-    pieces = R._trace_round(_EchoTracer(), active, 0, k, w, shift, shift, 0, None)  # type: ignore[arg-type]
-    seen = np.zeros(w * h, int)
-    paths = 0
-    for pix, vals, aov, st in pieces:
-        assert len(np.unique(pix)) == len(pix)        # Film.add needs unique pixels
-        assert np.array_equal(vals[:, 0], pix) and np.array_equal(aov["depth"][:, 0], pix)
-        seen[pix] += 1
-        paths += st.paths
-    assert np.all(seen[active] == k) and seen.sum() == k * active.size
-    assert paths == k * active.size
+    k = 700
+    monkeypatch.setattr(P, "CHUNK", 1999)             # chunks cut inside passes
+    s = P.trace_pixels(_EchoTracer(), active, 5, k, 7, 0)  # type: ignore[arg-type]
+    np.testing.assert_array_equal(s.data[:, 0], active * k)              # radiance sums
+    np.testing.assert_array_equal(s.data[:, 1], np.full(active.size, sum(range(5, 5 + k))))   # passes 5..704
+    np.testing.assert_array_equal(s.data[:, 2], k)
+    depth_col = 6 + 3 + 3                                                # radiance, squares, albedo, normal
+    np.testing.assert_array_equal(s.data[:, depth_col], active * k)
+    assert s.stats.paths == k * active.size
 
 
 def test_column_helpers_match_numpy() -> None:
@@ -145,7 +176,7 @@ def test_regenerated_waves_keep_known_answers(monkeypatch: pytest.MonkeyPatch, w
     from .scenes import color, furnace, lit_floor
     from .stats import check_mean, check_pixels, pix_avg, pixel_grid, polygon_irradiance
     if wave is not None:
-        monkeypatch.setattr(R, "WAVE", wave)
+        monkeypatch.setattr(P, "WAVE", wave)
     res = R.render_scene(furnace("BRDFDiffuse", {"color": color(1.0)}, size=16), spp=16, seed=21)
     assert res.summary.nonfinite == 0
     check_mean(res, 0.5, rel_bias=2e-3)
@@ -178,7 +209,7 @@ def test_regenerated_camera_rays_skip_invisible_lights(monkeypatch: pytest.Monke
                                       "v_size": 0.2, "intensity": 2.0, "invisible": 1, "doubleSided": 1})
         return s
     one = R.render_scene(scene(), spp=32, seed=23)              # 8192 samples per round: one wave
-    monkeypatch.setattr(R, "WAVE", 97)
+    monkeypatch.setattr(P, "WAVE", 97)
     many = R.render_scene(scene(), spp=32, seed=24)
     c = slice(6, 10)                                             # pixels that look through the light
     assert many.image[c, c].max() < one.image.max() + 1.0     # L = 2 would show
@@ -208,3 +239,59 @@ def test_hit_lights_splits_mixed_waves() -> None:
     for flag in (True, False):      # unmixed waves: one call with the wave's flag
         tl, _, _ = tr._hit_lights(o, d, np.full(6, np.inf), np.full(6, flag))
         assert np.all(np.isfinite(tl) != flag)
+
+
+def test_path_dimensions_are_uniform_per_sample_and_even_over_passes() -> None:
+    """sequence.Sampler: across pixels, one pass's numbers are uniform and independent between
+    dimensions (chi-square); over one pixel's 256 passes, the light and BSDF pairs of the first
+    bounces, and pairs across bounces, put 2 to 7 points in every cell of an 8 x 8 grid (independent
+    numbers leave cells empty); the plain hashed variant is uniform too."""
+    from vrtools.render.sequence import BSDF, LIGHT, PAIRS, SLOTS, Sampler
+    from .stats import chi2_crit
+    n = 200_000
+    for ld in (True, False):
+        s = Sampler(3, np.arange(n), np.full(n, 17), low_discrepancy=ld)
+        u = s.uniform(np.arange(n), np.zeros(n, np.int64), BSDF, 2)
+        counts = np.histogram2d(u[:, 0], u[:, 1], bins=16, range=[[0, 1], [0, 1]])[0]
+        exp = n / 256
+        assert (((counts - exp) ** 2) / exp).sum() < chi2_crit(255)
+        v = s.uniform(np.arange(n), np.full(n, 2), LIGHT, 1)[:, 0]
+        assert abs(np.corrcoef(u[:, 0], v)[0, 1]) < 5 / np.sqrt(n)
+    passes = np.arange(256)
+    idx = np.arange(256)
+
+    def chi(pts: np.ndarray) -> float:
+        counts = np.histogram2d(pts[:, 0], pts[:, 1], bins=8, range=[[0, 1], [0, 1]])[0]
+        return float(((counts - 4) ** 2 / 4).sum())
+    cross: dict[bool, list[float]] = {True: [], False: []}
+    pairs: dict[bool, list[float]] = {True: [], False: []}
+    for pixel in range(12):
+        for ld in (True, False):
+            s = Sampler(9, np.full(256, pixel * 7919), passes, low_discrepancy=ld)
+            dims = [s.uniform(idx, b, slot, 2) for b in range(4) for slot in PAIRS]
+            for pts in dims:
+                counts = np.histogram2d(pts[:, 0], pts[:, 1], bins=8, range=[[0, 1], [0, 1]])[0]
+                if ld:     # the pairs sampled together: no empty or crowded cell
+                    assert 1 <= counts.min() and counts.max() <= 8, (pixel, counts)
+                pairs[ld].append(chi(pts))
+            cross[ld] += [chi(np.stack([dims[i][:, 0], dims[j][:, 1]], 1)) for i in range(8) for j in range(8) if i != j]
+    # independent numbers give a chi-square of 63 on average; the pairs sampled together are far
+    # more even, the pairs across bounces and kinds more even too
+    assert 58 < np.mean(pairs[False]) < 68 and 58 < np.mean(cross[False]) < 68
+    assert np.mean(pairs[True]) < 25 and np.mean(cross[True]) < 55, (np.mean(pairs[True]), np.mean(cross[True]))
+    assert SLOTS >= 9 and PAIRS == (LIGHT + 1, BSDF + 1)
+
+
+def test_cli_jobs_write_the_same_bytes(tmp_path) -> None:
+    """`vrtool render -j 1` and `-j 2` (a render big enough for worker processes) write the same
+    EXR byte for byte: no capture date, the same pixels."""
+    from ..runner import run_vrtool
+    outs = []
+    for jobs in (1, 2):
+        out = tmp_path / f"j{jobs}.exr"
+        code, stdout, err = run_vrtool("render", CORNELL, "-o", out, "--spp", "16", "-j", jobs, "--json")
+        assert code == 0, err
+        import json
+        assert json.loads(stdout)["jobs"] == jobs
+        outs.append(out.read_bytes())
+    assert outs[0] == outs[1]

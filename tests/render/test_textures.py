@@ -77,7 +77,7 @@ def test_exr_has_albedo_normal_depth_and_variance_layers(tmp_path) -> None:
     write_outputs(render_file(str(FIXTURES / "render" / "cornell.vrscene"), spp=2, width=24, height=24), [str(out)])
     buf = oiio.ImageBuf(str(out))
     names = list(buf.spec().channelnames)
-    assert names[:3] == ["R", "G", "B"]
+    assert names[:4] == ["R", "G", "B", "A"]
     for layer in ("albedo.R", "N.R", "N.G", "N.B", "Z", "variance.R"):
         assert layer in names, names
     px = np.asarray(buf.get_pixels(oiio.FLOAT))
@@ -85,7 +85,9 @@ def test_exr_has_albedo_normal_depth_and_variance_layers(tmp_path) -> None:
     lengths = np.linalg.norm(n, axis=2)
     assert np.allclose(lengths[lengths > 0], 1.0, atol=1e-3)     # unit normals where something was hit
     z = px[..., names.index("Z")]
-    assert (z > 0).mean() > 0.9 and np.isfinite(z).all()            # the box fills the frame
+    far = np.finfo(np.float32).max
+    assert (z > 0).all() and (z < far).mean() > 0.9                    # the box fills the frame
+    assert np.array_equal(z == far, px[..., 3] == 0) and np.isfinite(z).all()   # nothing hit: farthest
     assert [p.name for p in tmp_path.iterdir()] == ["c.exr"]          # no temporary left behind
 
 

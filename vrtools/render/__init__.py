@@ -6,9 +6,12 @@ stopped the render, the warnings as :class:`~vrtools.diagnostics.Diagnostic` s w
 :mod:`vrtools.render.codes`). Nothing here prints: ``write_outputs(result, paths)`` writes the
 images, and progress goes to a callback (``vrtool render`` passes :func:`vrtools.progress.terminal_bar`).
 
-The render loop works in rounds of one or more passes (several per round when the image or the set
-of active pixels is small), cut into chunks traced on a 2-thread pool; each chunk has its own seeded
-generator, so the image depends on the seed only, not on the thread count or timing.
+The render loop works in rounds of passes whose ends are fixed by the sampling settings alone (1, 2,
+4, ... then +25% a round; noise is judged at round ends), each round traced over the active pixels by
+a runner: this process (``jobs=1``) or worker processes on every core (parallel.py). A sample's
+random numbers depend on (seed, pixel, pass, dimension) only (sequence.py) and each pixel's sums
+are added in pass order, so the image depends on the seed only: not on ``jobs``, timing, or how the
+image is cut into tiles (:func:`render_tile` renders one tile alone, bit for bit as in the whole).
 """
 
 from __future__ import annotations
@@ -16,9 +19,8 @@ from __future__ import annotations
 import os
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -26,16 +28,19 @@ from ..diagnostics import Diagnostic
 from ..parse import Scene
 from .compile import CompiledScene, compile_scene
 from .film import Film, pixel_slice
-from .integrator import PassStats, Tracer
+from .integrator import PassStats
+from .parallel import AOV_CHANNELS, default_jobs, make_runner, new_aovs
 from .output import color_map, write_image, write_outputs
+from .codes import CLAMPED
+from .safety import RenderTooLarge, check_render_memory, quiet_numpy, zero_nonfinite
+from .sampling import DEFAULT_SPP, MIN_NOISE_SAMPLES, EndlessRender, Sampling, command_line, refuse_endless
 
 RenderProgress = Callable[[str, float, str], None]
 """``progress(stage, fraction, detail)``: "compiling" at 0 (render_scene), then after every round of
 passes "sampling" (fraction 0..1, non-decreasing, below 1), and once at the end "done" at 1.0: the
 call of a :class:`vrtools.progress.ProgressBar`."""
 
-DEFAULT_SPP = 64
-MIN_ADAPTIVE_SPP = 16
+MIN_ADAPTIVE_SPP = MIN_NOISE_SAMPLES   # passes before the first noise check when the scene does not say
 
 
 @dataclass
@@ -53,13 +58,32 @@ class RenderSummary:
     warnings: list[Diagnostic] = field(default_factory=list)   # codes: vrtools.render.codes
     outputs: list[str] = field(default_factory=list)           # files written (write_outputs)
     mean: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    stop_setting: str = ""      # the setting that stopped it: "--spp 16", "SettingsImageSampler s.dmc_threshold=0.01"
+    sampling: str = ""          # the stop conditions followed and where they came from
+    seed: int = 0
+    region: tuple[int, int, int, int] | None = None   # (x0, y0, x1, y1) when not the whole image
+    pixel_filter: str = "1-pixel box"
+    scene: str = ""             # the scene file rendered (render_file), for the EXR's metadata
+    jobs: int = 1               # processes that traced (the image does not depend on it)
 
     def line(self) -> str:
         spp = f"{self.spp} spp" if self.mean_spp >= self.spp - 1e-9 else f"{self.mean_spp:.1f}/{self.spp} spp"
         out = f" -> {', '.join(self.outputs)}" if self.outputs else ""
+        why = f"{self.stopped_by}: {self.stop_setting}" if self.stop_setting else self.stopped_by
         return (f"render: {self.width}x{self.height}, {spp}, {self.time_s:.2f} s, {self.mrays_per_s:.2f} Mrays/s, "
                 f"{self.nonfinite} NaN/Inf, {len(self.warnings)} warning{'s' if len(self.warnings) != 1 else ''}"
-                f" (stopped by {self.stopped_by}){out}")
+                f" (stopped by {why}){out}")
+
+    def to_dict(self) -> dict:
+        """The summary as plain data (``vrtool render --output-format json``)."""
+        d = {k: getattr(self, k) for k in ("width", "height", "spp", "mean_spp", "time_s", "compile_s", "rays",
+                                           "mrays_per_s", "nonfinite", "stopped_by", "stop_setting", "sampling",
+                                           "seed", "pixel_filter", "outputs", "scene", "jobs")}
+        d["region"] = list(self.region) if self.region is not None else None
+        d["mean"] = list(self.mean)
+        d["warnings"] = [{"code": x.code, "name": x.name, "message": x.message, "pointer": x.pointer,
+                          "line": x.loc.line if x.loc is not None else None} for x in self.warnings]
+        return d
 
     __str__ = line
 
@@ -71,33 +95,13 @@ class RenderResult:
     spp: np.ndarray             # (H, W) samples per pixel
     summary: RenderSummary
     compiled: CompiledScene
-    aovs: dict[str, np.ndarray] = field(default_factory=dict)   # albedo, normal (H, W, 3), depth (H, W, 1)
+    aovs: dict[str, np.ndarray] = field(default_factory=dict)
+    """albedo, normal, background (H, W, 3); depth (inf where nothing is hit), alpha (H, W, 1): see finish_aovs"""
 
     @property
     def warnings(self) -> list[Diagnostic]:
         """What the renderer approximated, ignored or could not read (``summary.warnings``)."""
         return self.summary.warnings
-
-
-_PHI2 = 1.324717957244746  # the plastic number: R2 sequence step (Roberts 2018)
-_R2 = np.array([1.0 / _PHI2, 1.0 / (_PHI2 * _PHI2)])
-# lens positions (depth of field): a second Kronecker sequence whose steps (sqrt 13 - 3, cbrt 2 - 1)
-# are rationally independent of R2's (other number fields), so (pixel, lens) is jointly
-# equidistributed over passes; of the square- and cube-root pairs tried, this one gave the most even
-# 2-D projections with the pixel dimensions (max cell / mean 1.75 over 64-1024 passes; random ~2.7)
-_LENS = np.array([np.sqrt(13.0) - 3.0, np.cbrt(2.0) - 1.0])
-
-
-# Render rounds: ROUND_CHUNKS chunks of up to CHUNK samples each, traced with at most WAVE paths
-# in flight (measured on the 256x256 Cornell box: waves of 32k paths beat 64k ones by 1.3-1.6x, the
-# bigger (N, 3) temporaries fall out of the L2 cache; regenerating paths in a wave saves the ~15%
-# that each wave's few-path tail of bounces costs). The chunking does not depend on THREADS, so
-# neither does the image.
-CHUNK = 262144      # samples per Tracer.trace call
-WAVE = 32768        # paths in flight in one call
-ROUND_CHUNKS = 2    # a round is cut into a multiple of this many chunks (one per thread)
-MIN_SPLIT = 4096    # a round of fewer rays is one chunk
-THREADS = max(1, min(ROUND_CHUNKS, os.cpu_count() or 1))   # concurrent chunks (NumPy, embree release the GIL)
 
 
 _MALLOC_TUNED = False
@@ -124,141 +128,221 @@ def tune_malloc() -> None:
         pass
 
 
-def _round_passes(n_active: int, left: int, adaptive: bool, done: int, timed: bool = False) -> int:
-    """Passes traced together in one round: enough to give every thread a full chunk when the
-    image (or the set of active pixels) is small, never more than the passes left. With a noise
-    threshold a round does not run past the first noise check (MIN_ADAPTIVE_SPP passes); after it,
-    and in time-limited renders from the start, a round adds at most a quarter of the passes done,
-    so a converged pixel or the time limit is overshot by about 25% at most."""
-    k = max(1, (CHUNK * ROUND_CHUNKS) // max(n_active, 1))
-    if adaptive and done < MIN_ADAPTIVE_SPP:
-        k = min(k, MIN_ADAPTIVE_SPP - done)
-    elif adaptive or timed:
-        k = min(k, max(1, done // 4))
-    return max(1, min(k, left))
+def round_ends(smp: Sampling) -> Iterator[int]:
+    """The pass counts at which rounds end, a function of the sampling settings only (so the same
+    for any split of the image): doubling from 1 up to the first noise check (itself a round end;
+    16 passes with a time limit), then a quarter more each round -- a converged pixel or the time
+    limit is overshot by about 25% at most -- never past the maximum. Without a threshold or a
+    time limit the doubling goes on to the maximum."""
+    cap = smp.max_spp if smp.max_spp is not None else 1 << 40
+    check = smp.check_at() if smp.adaptive else MIN_NOISE_SAMPLES if smp.time_limit is not None else cap
+    done = 0
+    while done < cap:
+        nxt = min(2 * done if done else 1, check) if done < check else done + max(1, done // 4)
+        nxt = min(max(nxt, done + 1), cap)
+        yield nxt
+        done = nxt
 
 
-Piece = tuple[np.ndarray, np.ndarray, dict[str, np.ndarray], PassStats]   # pixels, radiance, AOVs, stats
+def finish_aovs(sums: dict[str, np.ndarray], n: np.ndarray, w: int, h: int, scale: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-pixel AOVs from their sums over ``n`` samples: albedo and normal averaged over every
+    sample (misses count as 0; the normal renormalised), alpha the covered fraction, depth the mean
+    distance of the samples that hit something and inf where none did, background in the beauty's
+    units (``scale``: exposure and vignetting). A pixel without samples is 0 (depth inf)."""
+    count = np.maximum(n, 1)[:, None]
+    out = {k: (sums[k] / count).reshape(h, w, -1) for k in ("albedo", "normal", "alpha")}
+    hits = sums["hit"][:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        depth = np.where(hits > 0, sums["depth"][:, 0] / np.where(hits > 0, hits, 1.0), np.inf)
+    out["depth"] = depth.reshape(h, w, 1)
+    out["background"] = (sums["background"] / count).reshape(h, w, 3) * scale
+    nrm = out["normal"]
+    length = np.linalg.norm(nrm, axis=2, keepdims=True)
+    out["normal"] = np.where(length > 0, nrm / np.where(length > 0, length, 1), 0.0)
+    return out
 
 
-def _trace_round(tracer: Tracer, active: np.ndarray, first: int, k: int, w: int, shift: np.ndarray,
-                 lens_shift: np.ndarray, seed: int,
-                 pool: ThreadPoolExecutor | None) -> list[Piece]:
-    """Trace passes first .. first + k - 1 over the active pixels as chunks of at most CHUNK samples
-    (several passes per chunk when few pixels are active), on the thread pool. Chunk c of the
-    round draws its numbers from the generator seeded [seed, first, c], so the image depends only
-    on the seed, not on thread timing. Returns, in order, (pixels, radiance, AOVs, stats) pieces
-    in which every pixel appears once (a chunk is cut where one pass ends)."""
-    a = active.size
-    total = a * k
-    n_chunks = max(1, -(-total // CHUNK))
-    if total >= MIN_SPLIT:
-        n_chunks = -(-n_chunks // ROUND_CHUNKS) * ROUND_CHUNKS
-    edges = np.linspace(0, total, n_chunks + 1).astype(np.int64)
-
-    def run(c: int) -> list[Piece]:
-        flat = np.arange(edges[c], edges[c + 1])
-        j, pix = flat // a, active[flat % a]
-        rng = np.random.default_rng([seed, first, c])
-        st = PassStats()
-        aov = {"albedo": np.zeros((flat.size, 3)), "normal": np.zeros((flat.size, 3)),
-               "depth": np.zeros((flat.size, 1))}
-        step = (first + j + 1)[:, None]
-        cam_u = np.concatenate([np.mod(shift[pix] + step * _R2, 1.0),
-                                np.mod(lens_shift[pix] + step * _LENS, 1.0)], axis=1)
-        vals = tracer.trace(pix % w, pix // w, rng, st, aov, cam_u, wave=WAVE)
-        cuts = np.flatnonzero(np.diff(j)) + 1            # where one pass ends inside the chunk
-        pieces = []
-        for lo, hi in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [flat.size]])):
-            pieces.append((pix[lo:hi], vals[lo:hi], {key: v[lo:hi] for key, v in aov.items()},
-                           st if lo == 0 else PassStats()))
-        return pieces
-
-    if pool is not None and n_chunks > 1:
-        parts = list(pool.map(run, range(n_chunks)))
-    else:
-        parts = [run(c) for c in range(n_chunks)]
-    return [piece for part in parts for piece in part]
+def resolve_sampling(cs: CompiledScene, *, spp: int | None = None, time_limit: float | None = None,
+                     noise_threshold: float | None = None, min_spp: int | None = None) -> Sampling:
+    """The stop conditions of a render: the caller's (any of ``spp``, ``time_limit``,
+    ``noise_threshold`` replaces the scene's as a whole), else the scene's (``cs.sampling``).
+    Raises :class:`EndlessRender` (a ValueError) when they never stop."""
+    s = command_line(spp, time_limit, noise_threshold, min_spp, base=cs.sampling) or cs.sampling
+    refuse_endless(s)
+    return s
 
 
 def render_compiled(cs: CompiledScene, *, spp: int | None = None, time_limit: float | None = None,
                     noise_threshold: float | None = None, region: tuple[int, int, int, int] | None = None,
                     seed: int = 0, progress: RenderProgress | None = None,
-                    max_depth: int = 64) -> RenderResult:
-    """Render a compiled scene: ``spp`` passes (DEFAULT_SPP when no limit is given), or until
-    ``time_limit`` seconds or every pixel's noise is below ``noise_threshold``; ``region`` (x0, y0,
-    x1, y1) limits the pixels traced. The image depends on ``seed`` only."""
-    t_start = time.perf_counter()
-    if spp is None and time_limit is None and noise_threshold is None:
-        spp = DEFAULT_SPP
-    max_passes = spp if spp is not None else 1 << 30
-    if max_passes < 1:
-        raise ValueError("spp must be >= 1")
+                    max_depth: int = 64, min_spp: int | None = None, jobs: int = 1,
+                    low_discrepancy: bool = True) -> RenderResult:
+    """Render a compiled scene. With none of ``spp``, ``time_limit`` (seconds) and
+    ``noise_threshold`` the scene's own sampling settings decide (``cs.sampling``: min/max samples,
+    noise threshold, time limit; see sampling.py); any of them replaces those. ``region`` (x0, y0,
+    x1, y1) limits the pixels traced (default: SettingsOutput's region). ``jobs`` worker processes
+    trace (1: this process). The image depends on ``seed`` only. Every layer is checked: values
+    that are not finite are zeroed, counted in ``summary.nonfinite`` and warned about (``VRR07``)."""
+    check_render_memory(cs.width, cs.height)
+    with quiet_numpy():
+        return _render(cs, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, region=region, seed=seed,
+                       progress=progress, max_depth=max_depth, min_spp=min_spp, jobs=jobs, ld=low_discrepancy)
+
+
+def _region(cs: CompiledScene, region: tuple[int, int, int, int] | None) -> tuple[int, int, int, int]:
     w, h = cs.width, cs.height
+    region = region if region is not None else cs.region
     x0, y0, x1, y1 = region if region is not None else (0, 0, w, h)
     x0, x1 = max(0, min(x0, w)), max(0, min(x1, w))
     y0, y1 = max(0, min(y0, h)), max(0, min(y1, h))
     if x1 <= x0 or y1 <= y0:
         raise ValueError(f"empty region {region} for a {w}x{h} image")
-    tracer = Tracer(cs, max_depth=max_depth, threaded=THREADS > 1)
-    film = Film(w, h)
+    return x0, y0, x1, y1
+
+
+@dataclass
+class TileResult:
+    """One tile's pixels (rows y0..y1, columns x0..x1 of the image), as :func:`render_tile` returns
+    them: the same values the whole image's render has there, bit for bit."""
+    tile: tuple[int, int, int, int]
+    image: np.ndarray           # (th, tw, 3), like RenderResult.image
+    variance: np.ndarray        # (th, tw, 3)
+    spp: np.ndarray             # (th, tw)
+    aovs: dict[str, np.ndarray]
+    passes: int
+    stopped_by: str
+    paths: int
+    rays: int
+    nonfinite: int
+
+
+def _sample(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], seed: int, runner: object,
+            progress: RenderProgress | None, t_start: float) -> tuple[Film, dict[str, np.ndarray], int, str, PassStats]:
+    """The render loop over the pixels of ``box``: rounds (round_ends) of passes over the active
+    pixels, the noise judged at round ends. Returns the region's film and AOV sums, the passes
+    done, what stopped it and the statistics."""
+    x0, y0, x1, y1 = box
+    w = cs.width
     yy, xx = np.mgrid[y0:y1, x0:x1]
-    active = (yy * w + xx).reshape(-1)
+    gid = (yy * w + xx).reshape(-1)                      # global pixel ids, increasing
+    film = Film(x1 - x0, y1 - y0)
+    aov_sum = new_aovs(gid.size)
+    active = np.arange(gid.size)
     stats = PassStats()
-    stopped = "spp"
-    passes = 0
-    aov_sum = {"albedo": np.zeros((w * h, 3)), "normal": np.zeros((w * h, 3)), "depth": np.zeros((w * h, 1))}
-    # pixel positions: the R2 low-discrepancy sequence over passes, Cranley-Patterson rotated by a
-    # seeded per-pixel shift (each pass stays uniformly distributed, so the estimate is unbiased)
-    shift = np.random.default_rng([seed, 1 << 20]).random((w * h, 2))
-    lens_shift = np.random.default_rng([seed, 1 << 21]).random((w * h, 2))
-    pool = ThreadPoolExecutor(max_workers=THREADS) if THREADS > 1 else None
-    region_px = active.size
-    try:
-        while passes < max_passes:
-            k = _round_passes(active.size, max_passes - passes, noise_threshold is not None, passes,
-                              time_limit is not None)
-            for pix, vals, pass_aov, st in _trace_round(tracer, active, passes, k, w, shift, lens_shift, seed, pool):
-                film.add(pix, vals)
-                at = pixel_slice(pix)
-                for key, v in pass_aov.items():
-                    aov_sum[key][at] += v
-                stats.paths += st.paths
-                stats.nonfinite += st.nonfinite
-            passes += k
-            elapsed = time.perf_counter() - t_start
-            if noise_threshold is not None and passes >= min(MIN_ADAPTIVE_SPP, max_passes):
-                active = active[film.noise(active) >= noise_threshold]
-                if not active.size:
-                    stopped = "noise"
-                    break
-            if progress is not None:
-                progress("sampling", *_progress(passes, spp, time_limit, noise_threshold, elapsed,
-                                                int(active.size), region_px, tracer.accel.rays))
-            if time_limit is not None and elapsed >= time_limit:
-                stopped = "time"
+    threshold, limit = smp.noise_threshold, smp.time_limit
+    check_at = smp.check_at()
+    stopped, passes = "spp", 0
+    for end in round_ends(smp):
+        k = end - passes
+        data, st = runner.run(gid[active], passes, k)   # type: ignore[attr-defined]
+        at = pixel_slice(active)
+        film.sum[at] += data[:, 0:3]
+        film.sum2[at] += data[:, 3:6]
+        film.n[at] += k
+        col = 6
+        for key, c in AOV_CHANNELS.items():
+            aov_sum[key][at] += data[:, col:col + c]
+            col += c
+        stats.paths += st.paths
+        stats.nonfinite += st.nonfinite
+        passes = end
+        elapsed = time.perf_counter() - t_start
+        if threshold is not None and passes >= check_at:
+            active = active[film.noise(active) >= threshold]
+            if not active.size:
+                stopped = "noise"
                 break
+        if progress is not None:
+            progress("sampling", *_progress(passes, smp.max_spp, limit, threshold, elapsed,
+                                            int(active.size), gid.size, runner.rays))   # type: ignore[attr-defined]
+        if limit is not None and elapsed >= limit:
+            stopped = "time"
+            break
+    return film, aov_sum, passes, stopped, stats
+
+
+def _runner(cs: CompiledScene, smp: Sampling, n_pixels: int, jobs: int, seed: int, max_depth: int, ld: bool) -> object:
+    expected = float(n_pixels) * (smp.max_spp if smp.max_spp is not None else 1 << 20)
+    return make_runner(cs, jobs=jobs, max_depth=max_depth, seed=seed, n_pixels=n_pixels, expected_samples=expected,
+                       low_discrepancy=ld)
+
+
+def render_tile(cs: CompiledScene, tile: tuple[int, int, int, int], seed: int = 0, *, spp: int | None = None,
+                time_limit: float | None = None, noise_threshold: float | None = None, min_spp: int | None = None,
+                max_depth: int = 64, jobs: int = 1) -> TileResult:
+    """One tile (x0, y0, x1, y1) of the image, rendered alone: a pure function of (scene, tile, seed)
+    and the stop conditions (the scene's unless given, as :func:`render_compiled`). Its pixels are
+    bit for bit those of the whole image's render at the same seed (unless a time limit stops it),
+    so tiles can be rendered anywhere (``vrtools.executor``) and put together."""
+    smp = resolve_sampling(cs, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, min_spp=min_spp)
+    x0, y0, x1, y1 = box = _region(cs, tile)
+    with quiet_numpy():
+        runner = _runner(cs, smp, (x1 - x0) * (y1 - y0), jobs, seed, max_depth, True)
+        try:
+            film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, None, time.perf_counter())
+        finally:
+            runner.close()   # type: ignore[attr-defined]
+        th, tw = y1 - y0, x1 - x0
+        scale = (cs.exposure * cs.camera.pixel_weight()[..., None])[y0:y1, x0:x1]
+        img = film.mean() * scale
+        var = film.variance() * scale * scale
+        aovs = finish_aovs(aov_sum, film.n, tw, th, scale)
+        bad = sum(zero_nonfinite({"beauty": img, "variance": var, **aovs}, allow_inf={"depth": aovs["alpha"] >= 0})
+                  .values())
+    return TileResult((x0, y0, x1, y1), img, var, film.n.reshape(th, tw), aovs, passes, stopped, stats.paths,
+                      runner.rays, stats.nonfinite + bad)   # type: ignore[attr-defined]
+
+
+def _render(cs: CompiledScene, *, spp: int | None, time_limit: float | None, noise_threshold: float | None,
+            region: tuple[int, int, int, int] | None, seed: int, progress: RenderProgress | None, max_depth: int,
+            min_spp: int | None, jobs: int, ld: bool) -> RenderResult:
+    t_start = time.perf_counter()
+    smp = resolve_sampling(cs, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, min_spp=min_spp)
+    w, h = cs.width, cs.height
+    x0, y0, x1, y1 = box = _region(cs, region)
+    runner = _runner(cs, smp, (x1 - x0) * (y1 - y0), jobs, seed, max_depth, ld)
+    try:
+        film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, progress, t_start)
     finally:
-        if pool is not None:
-            pool.shutdown()
+        runner.close()   # type: ignore[attr-defined]
+    rays = runner.rays   # type: ignore[attr-defined]
     elapsed = time.perf_counter() - t_start
-    scale = cs.exposure * cs.camera.pixel_weight()[..., None]   # physical exposure, dome circle, vignetting
-    img = film.mean() * scale
-    region_mask = np.zeros((h, w), bool)
-    region_mask[y0:y1, x0:x1] = True
+    th, tw = y1 - y0, x1 - x0
+    scale_full = cs.exposure * cs.camera.pixel_weight()[..., None]   # physical exposure, vignetting
+    scale = scale_full[y0:y1, x0:x1]
+    img = np.zeros((h, w, 3))
+    variance = np.zeros((h, w, 3))
+    n_map = np.zeros((h, w), np.int64)
+    img[y0:y1, x0:x1] = film.mean() * scale
+    variance[y0:y1, x0:x1] = film.variance() * scale * scale
+    n_map[y0:y1, x0:x1] = film.n.reshape(th, tw)
+    tile_aovs = finish_aovs(aov_sum, film.n, tw, th, scale)
+    aovs = {}
+    for key, a in tile_aovs.items():
+        full = np.full((h, w, a.shape[2]), np.inf if key == "depth" else 0.0)
+        full[y0:y1, x0:x1] = a
+        aovs[key] = full
+    key = {"spp": "max_spp", "noise": "noise_threshold", "time": "time_limit"}[stopped]
     summary = RenderSummary(
-        width=w, height=h, spp=passes, mean_spp=float(film.n.reshape(h, w)[region_mask].mean()),
-        time_s=elapsed, compile_s=0.0, rays=tracer.accel.rays, mrays_per_s=tracer.accel.rays / max(elapsed, 1e-9) / 1e6,
+        width=w, height=h, spp=passes, mean_spp=float(film.n.mean()),
+        time_s=elapsed, compile_s=0.0, rays=rays, mrays_per_s=rays / max(elapsed, 1e-9) / 1e6,
         nonfinite=stats.nonfinite, stopped_by=stopped, warnings=list(cs.warnings.diagnostics),
-        mean=tuple(float(x) for x in img[region_mask].mean(axis=0)))  # type: ignore[arg-type]
-    count = np.maximum(film.n, 1)[:, None]
-    aovs = {k: (v / count).reshape(h, w, v.shape[1]) for k, v in aov_sum.items()}
-    nrm = aovs["normal"]
-    length = np.linalg.norm(nrm, axis=2, keepdims=True)
-    aovs["normal"] = np.where(length > 0, nrm / np.where(length > 0, length, 1), 0.0)
+        mean=tuple(float(x) for x in img[y0:y1, x0:x1].reshape(-1, 3).mean(axis=0)),  # type: ignore[arg-type]
+        stop_setting=smp.source(key), sampling=smp.describe(), seed=seed,
+        region=box if box != (0, 0, w, h) else None,
+        pixel_filter=cs.pixel_filter.name if cs.pixel_filter is not None else "1-pixel box",
+        jobs=getattr(runner, "jobs", 1))
+    counts = zero_nonfinite({"beauty": img, "variance": variance, **aovs},
+                            allow_inf={"depth": aovs["alpha"] >= 0})      # depth: inf means nothing hit
+    if counts:
+        summary.nonfinite += sum(counts.values())
+        summary.warnings.append(Diagnostic(CLAMPED.code, CLAMPED.name, CLAMPED.severity, "image: " + ", ".join(
+            f"{n} value(s) of {k}" for k, n in counts.items()) + " were not finite (overflow of a very bright "
+            "source?); set to 0", None, None))
+        summary.mean = tuple(float(x) for x in img[y0:y1, x0:x1].reshape(-1, 3).mean(axis=0))  # type: ignore[assignment]
     if progress is not None:
         progress("done", 1.0, f"{passes} spp, {summary.mrays_per_s:.2f} Mrays/s")
-    return RenderResult(img, film.variance() * scale * scale, film.n.reshape(h, w), summary, cs, aovs)
+    return RenderResult(img, variance, n_map, summary, cs, aovs)
 
 
 def _progress(passes: int, spp: int | None, time_limit: float | None, noise_threshold: float | None,
@@ -283,16 +367,18 @@ def _progress(passes: int, spp: int | None, time_limit: float | None, noise_thre
 def render_scene(scene: Scene, *, spp: int | None = None, time_limit: float | None = None,
                  noise_threshold: float | None = None, width: int | None = None, height: int | None = None,
                  region: tuple[int, int, int, int] | None = None, camera: str | None = None, seed: int = 0,
-                 base_dir: str = ".", progress: RenderProgress | None = None) -> RenderResult:
+                 base_dir: str = ".", progress: RenderProgress | None = None, min_spp: int | None = None,
+                 rt_engine: bool = False, jobs: int = 1) -> RenderResult:
     """Compile ``scene`` (files it names resolve against ``base_dir``) and render it once; see
-    :func:`render_compiled`. ``width`` alone keeps SettingsOutput's aspect ratio."""
+    :func:`render_compiled`. ``width`` alone keeps SettingsOutput's aspect ratio; ``rt_engine``
+    follows SettingsRTEngine's stop conditions instead of SettingsImageSampler's."""
     t0 = time.perf_counter()
     if progress is not None:
         progress("compiling", 0.0, "")
-    cs = compile_scene(scene, camera=camera, width=width, height=height, base_dir=base_dir)
+    cs = compile_scene(scene, camera=camera, width=width, height=height, base_dir=base_dir, rt_engine=rt_engine)
     t_compile = time.perf_counter() - t0
     res = render_compiled(cs, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold,
-                          region=region, seed=seed, progress=progress)
+                          region=region, seed=seed, progress=progress, min_spp=min_spp, jobs=jobs)
     res.summary.compile_s = t_compile
     return res
 
@@ -300,14 +386,19 @@ def render_scene(scene: Scene, *, spp: int | None = None, time_limit: float | No
 def render_file(path: str, *, spp: int | None = None, time_limit: float | None = None,
                 noise_threshold: float | None = None, width: int | None = None, height: int | None = None,
                 region: tuple[int, int, int, int] | None = None, camera: str | None = None, seed: int = 0,
-                progress: RenderProgress | None = None) -> RenderResult:
+                progress: RenderProgress | None = None, min_spp: int | None = None,
+                rt_engine: bool = False, jobs: int = 1) -> RenderResult:
     """Load the scene file ``path`` and :func:`render_scene` it, the files it names resolved
     against its folder (what ``vrtool render`` does before writing the images)."""
     from ..parse import load
-    return render_scene(load(path), spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, width=width,
-                        height=height, region=region, camera=camera, seed=seed,
-                        base_dir=os.path.dirname(os.path.abspath(path)), progress=progress)
+    res = render_scene(load(path), spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, width=width,
+                       height=height, region=region, camera=camera, seed=seed,
+                       base_dir=os.path.dirname(os.path.abspath(path)), progress=progress, min_spp=min_spp,
+                       rt_engine=rt_engine, jobs=jobs)
+    res.summary.scene = str(path)
+    return res
 
 
-__all__ = ["DEFAULT_SPP", "RenderProgress", "RenderResult", "RenderSummary", "color_map", "compile_scene",
-           "render_compiled", "render_file", "render_scene", "tune_malloc", "write_image", "write_outputs"]
+__all__ = ["DEFAULT_SPP", "EndlessRender", "RenderProgress", "RenderTooLarge", "RenderResult", "RenderSummary", "Sampling",
+           "TileResult", "color_map", "compile_scene", "default_jobs", "render_compiled", "render_file", "render_scene",
+           "render_tile", "resolve_sampling", "round_ends", "tune_malloc", "write_image", "write_outputs"]

@@ -16,7 +16,7 @@ What is rendered, and what is approximated (each approximation warns, naming the
   documented in the reference: this layout is an assumption (warned). Other types: pinhole (warned).
 - DomemasterStereo / LatLongStereo (the open-source Domemaster3D lens shaders by Andrew Hazelden and
   Roberto Ziche): their published V-Ray formulas -- angular fisheye of ``fov_angle`` in the inscribed
-  circle (black outside; the circle edge is anti-aliased by the pixel's covered fraction), and
+  circle (no ray outside it: every layer is black there; the edge is anti-aliased by the samples inside), and
   latitude-longitude with ``fov_horiz_angle`` / ``fov_vert_angle``, ``zenith_mode``, ``zenith_fov``,
   flips, neck offset and the stereo eyes (``camera`` 1/2: half the separation along the head's right
   axis, rotated with the head and toed in to ``parallax_distance``; LatLong's pole fade
@@ -51,7 +51,7 @@ import numpy as np
 
 from .bsdf import cos_sin_2pi, norm3
 from ..vray.params import PluginView
-from .codes import APPROXIMATED, INCOMPLETE_SCENE, UNSUPPORTED_PARAMETER, UNSUPPORTED_PLUGIN, Warnings
+from .codes import APPROXIMATED, BAD_VALUE, INCOMPLETE_SCENE, UNSUPPORTED_PARAMETER, UNSUPPORTED_PLUGIN, Warnings
 from .sky import LUMENS_PER_UNIT
 
 LENS_SHADERS = ("DomemasterStereo", "LatLongStereo")
@@ -134,17 +134,29 @@ class Camera:
         return thin_lens(d, lens, self.lens)
 
     def pixel_weight(self) -> np.ndarray:
-        """(H, W) film multiplier: the fraction of each pixel inside the domemaster circle (0 outside)
-        times the physical camera's vignetting; ones for everything else."""
+        """(H, W) film multiplier: the physical camera's vignetting; ones for everything else.
+        (The Domemaster circle is not a weight: no ray is traced outside it, see :meth:`inside`.)"""
         wgt = np.ones((self.height, self.width))
-        if self.projection == "domemaster":
-            wgt = wgt * dome_coverage(self.width, self.height)
         if self.vignetting > 0 and self.projection == "pinhole" and not self.orthographic:
             yy, xx = np.mgrid[0:self.height, 0:self.width] + 0.5
             _, d = self.local_rays(xx.reshape(-1), yy.reshape(-1))
             cos = (-d[:, 2] / np.linalg.norm(d, axis=1)).reshape(self.height, self.width)
             wgt = wgt * (1.0 - self.vignetting * (1.0 - cos ** 4))
         return wgt
+
+    def coverage(self) -> np.ndarray:
+        """(H, W) fraction of each pixel that has rays: inside the Domemaster circle (from 4 x 4
+        points per pixel); ones for every other projection."""
+        if self.projection == "domemaster":
+            return dome_coverage(self.width, self.height)
+        return np.ones((self.height, self.width))
+
+    def inside(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """Whether image positions (pixels) have a camera ray: False outside the Domemaster circle."""
+        if self.projection != "domemaster":
+            return np.ones(np.shape(xs), bool)
+        r, _, _ = dome_polar(np.asarray(xs, np.float64), np.asarray(ys, np.float64), self.width, self.height)
+        return r < 1.0
 
     def clip_distances(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(near, far) distances along world rays ``d`` of the clipping planes, which lie across the
@@ -218,7 +230,7 @@ def _rotate(a: np.ndarray, b: np.ndarray, cos: np.ndarray, sin: np.ndarray) -> t
 def domemaster_rays(xs: np.ndarray, ys: np.ndarray, w: int, h: int,
                     p: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
     """DomemasterStereo: angular fisheye, theta = r * fov_angle / 2; outside the circle (r >= 1) the
-    direction of the circle's edge is returned (pixel_weight() blacks those samples' pixels out)."""
+    direction of the circle's edge is returned (the tracer traces no ray there: Camera.inside)."""
     r, sin_p, cos_p = dome_polar(xs, ys, w, h)
     r = np.minimum(r, 1.0 - 1e-9)
     theta = r * np.radians(p.get("fov_angle", 180.0)) / 2.0
@@ -618,8 +630,17 @@ def camera_from_scene(scene: Any, rv_plugin: Any, w: Warnings, *, width: int | N
         if vign > 0 and (proj != "pinhole" or ortho):
             w.add(APPROXIMATED, pc_p, f"CameraPhysical {name}: vignetting is applied to the pinhole camera only",
                   "vignetting")
+    src = pc_p if pc_p is not None and pc.flag("specify_fov", 0) else (sc_p if sc is not None and "fov" in sc
+                                                                       and sc.number("fov", -1.0) >= 0 else rv_plugin)
+    fov, vfov, ow = _checked_view(fov, vfov, ow, proj, ortho, src, kind, w)
+    axes = camera_axes(cm[:3, :3])
+    if not np.isfinite(axes).all() or abs(np.linalg.det(axes)) < 0.5:
+        if rv_plugin is not None:
+            w.add(BAD_VALUE, rv_plugin, f"RenderView {rv_plugin.name}: the transform's rotation is degenerate (its "
+                  "axes are zero or parallel); using the identity rotation", "transform")
+        axes = np.eye(3)
     lens = _dof(scene, pc, w, proj, ortho)
-    cam = Camera(cm[:3, 3].copy(), camera_axes(cm[:3, :3]), fov, ortho, ow, iw, ih, projection=proj,
+    cam = Camera(cm[:3, 3].copy(), axes, fov, ortho, ow, iw, ih, projection=proj,
                  vfov=vfov, lens=lens, shader=shader, vignetting=vign)
     if clip is not None:
         if proj != "pinhole" or cam.lens is not None:
@@ -627,6 +648,36 @@ def camera_from_scene(scene: Any, rv_plugin: Any, w: Warnings, *, width: int | N
                   f"the view axis) for a {proj}{' thin-lens' if cam.lens is not None else ''} camera", "clipping")
         cam = replace(cam, clip=clip)
     return CameraSetup(cam, cm, np.asarray(exposure, np.float64))
+
+
+DEFAULT_FOV = 0.7853982   # RenderView's default, 45 degrees
+
+
+def _checked_view(fov: float, vfov: float, ow: float, proj: str, ortho: bool, src: Any, kind: int,
+                  w: Warnings) -> tuple[float, float, float]:
+    """The field of view (and orthographic width) a projection can render: a pinhole needs
+    0 < fov < pi (tan(fov / 2) is infinite at pi), a spherical panorama 0 < fov <= 2 pi. Anything else
+    is reported, naming the plugin it came from, and replaced by the default (45 degrees)."""
+    who = f"{src.type} {src.name}" if src is not None else "the default camera"
+    param = "fov" if src is not None else None
+    if proj == "pinhole" and ortho:
+        if not ow > 0:
+            w.add(BAD_VALUE, src, f"{who}: orthographicWidth {ow:g} is not positive; using 1", "orthographicWidth")
+            ow = 1.0
+    elif proj == "pinhole":
+        if not 1e-9 < fov < np.pi - 1e-6:
+            w.add(BAD_VALUE, src, f"{who}: fov {fov:.6g} rad is not in (0, pi) for a pinhole camera (at pi the "
+                  f"image plane is infinitely wide and the image black); using {DEFAULT_FOV} (45 degrees)", param)
+            fov = DEFAULT_FOV
+    elif proj == "spherical":
+        if not 1e-9 < fov <= 2 * np.pi + 1e-9:
+            w.add(BAD_VALUE, src, f"{who}: fov {fov:.6g} rad is not in (0, 2 pi] for a spherical panorama; using "
+                  "2 pi", param)
+            fov = 2 * np.pi
+            if kind == 1:
+                vfov = np.pi
+        vfov = min(max(vfov, 1e-9), np.pi)
+    return fov, vfov, ow
 
 
 def camera_axes(matrix: np.ndarray) -> np.ndarray:

@@ -15,6 +15,8 @@ of departure from V-Ray it is. Codes are never reused (a retired one stays retir
   image, an IES profile, a .vrmesh, mesh arrays that do not fit); the object or texture is left out.
 - ``VRR06 incomplete-scene``: the scene lacks or repeats something a render needs (a camera, a
   light, a material, one of several domes or cameras); the message names the renderer's choice.
+- ``VRR07 clamped``: values of the render that do not fit (beyond the output file's number range,
+  or not finite) were clamped or zeroed; the message says how many, in which layers.
 """
 
 from __future__ import annotations
@@ -31,9 +33,11 @@ UNSUPPORTED_PARAMETER = Code("VRR03", "unsupported-parameter", Severity.WARNING)
 BAD_VALUE = Code("VRR04", "bad-value", Severity.WARNING)
 UNREADABLE_INPUT = Code("VRR05", "unreadable-input", Severity.WARNING)
 INCOMPLETE_SCENE = Code("VRR06", "incomplete-scene", Severity.WARNING)
-CODES = [APPROXIMATED, UNSUPPORTED_PLUGIN, UNSUPPORTED_PARAMETER, BAD_VALUE, UNREADABLE_INPUT, INCOMPLETE_SCENE]
+CLAMPED = Code("VRR07", "clamped", Severity.WARNING)
+CODES = [APPROXIMATED, UNSUPPORTED_PLUGIN, UNSUPPORTED_PARAMETER, BAD_VALUE, UNREADABLE_INPUT, INCOMPLETE_SCENE,
+         CLAMPED]
 
-__all__ = ["APPROXIMATED", "BAD_VALUE", "CODES", "INCOMPLETE_SCENE", "UNREADABLE_INPUT", "UNSUPPORTED_PARAMETER",
+__all__ = ["APPROXIMATED", "BAD_VALUE", "CLAMPED", "CODES", "INCOMPLETE_SCENE", "UNREADABLE_INPUT", "UNSUPPORTED_PARAMETER",
            "UNSUPPORTED_PLUGIN", "Warnings"]
 
 

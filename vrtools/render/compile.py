@@ -17,7 +17,9 @@ from .emitters import LightDesc, scene_lights
 from .geometry import mesh_of, scene_placements
 from .materials import MaterialCompiler, Materials
 from ..vray.params import GREY
-from .codes import APPROXIMATED, INCOMPLETE_SCENE, UNSUPPORTED_PARAMETER, UNSUPPORTED_PLUGIN, Warnings
+from .codes import APPROXIMATED, BAD_VALUE, INCOMPLETE_SCENE, UNSUPPORTED_PARAMETER, UNSUPPORTED_PLUGIN, Warnings
+from .safety import check_render_memory, quiet_numpy
+from .sampling import PixelFilter, Sampling, output_region, scene_filter, scene_sampling
 
 __all__ = ["CompiledScene", "LightDesc", "Warnings", "compile_scene"]
 
@@ -48,6 +50,10 @@ class CompiledScene:
     obj_axes: tuple[np.ndarray, np.ndarray] | None = None     # anisotropy: per-mesh axes, per-triangle mesh
     environment: Any = None    # environment.EnvironmentSettings: bg / gi / reflect / refract slots
     tri_fog: np.ndarray | None = None   # (T, 3) absorption per unit length of a Node's volume (VolumeFog)
+    sampling: Sampling = field(default_factory=Sampling)   # the scene's stop conditions (sampling.py)
+    pixel_filter: PixelFilter | None = None   # the scene's Filter* plugin; None: the 1-pixel box
+    region: tuple[int, int, int, int] | None = None   # SettingsOutput's render region (x0, y0, x1, y1)
+    save_alpha: bool = True    # SettingsOutput img_noAlpha off: the outputs carry alpha
 
 
 def _pick_camera(scene: Scene, name: str | None, w: Warnings) -> Any:
@@ -67,7 +73,17 @@ def _pick_camera(scene: Scene, name: str | None, w: Warnings) -> Any:
 
 
 def compile_scene(scene: Scene, *, camera: str | None = None, width: int | None = None,
-                  height: int | None = None, base_dir: str = ".") -> CompiledScene:
+                  height: int | None = None, base_dir: str = ".", rt_engine: bool = False) -> CompiledScene:
+    """The scene as arrays the tracer reads, with its sampling settings (SettingsImageSampler, or
+    SettingsRTEngine's with ``rt_engine``), filter and region; ``width``/``height`` override
+    SettingsOutput's image size. Raises RenderTooLarge (a ValueError) before reading any geometry
+    when the image would not fit in memory."""
+    with quiet_numpy():
+        return _compile(scene, camera, width, height, base_dir, rt_engine)
+
+
+def _compile(scene: Scene, camera: str | None, width: int | None, height: int | None, base_dir: str,
+             rt_engine: bool) -> CompiledScene:
     w = Warnings()
     from ..schema import spec as _spec
     for p in scene.live_plugins():
@@ -83,6 +99,7 @@ def compile_scene(scene: Scene, *, camera: str | None = None, width: int | None 
     rv = _pick_camera(scene, camera, w)
     view = camera_from_scene(scene, rv, w, width=width, height=height)
     cm, iw, ih = view.matrix, view.camera.width, view.camera.height
+    check_render_memory(iw, ih)
     # geometry
     mc = MaterialCompiler(scene, w, base_dir)
     tris, mats, nss = [], [], []
@@ -99,6 +116,8 @@ def compile_scene(scene: Scene, *, camera: str | None = None, width: int | None 
         v, f, n, nf, ids = mesh
         m = pl.xform
         vw = v @ m[:3, :3].T + m[:3, 3]
+        if not _placeable(vw, node, pl.geom, w):
+            continue
         tri = vw[f]
         tris.append(tri)
         chans.append((node, getattr(mesh, "channels", {}), m[:3, :3]))
@@ -192,12 +211,37 @@ def compile_scene(scene: Scene, *, camera: str | None = None, width: int | None 
         mats_arr = mats_arr.arrays()
     else:
         names = mc.m.names
+    sampling = scene_sampling(scene, w, rt_engine=rt_engine)
+    pixel_filter = scene_filter(scene, w)
+    region = output_region(scene, w, iw, ih)
+    outs = scene.of_type("SettingsOutput")
+    save_alpha = not (outs and w.view(outs[0]).flag("img_noAlpha", 0))
     return CompiledScene(tri=tri, tri_mat=tri_mat.astype(np.int32), ng=ng, ns=ns, tri_mag=tri_mag,
                          materials=mats_arr, material_names=names, lights=lights, camera=cam,
                          center=center, extent=extent, bbox=(lo - center, hi - center), gi=gi_on, up=up,
                          background=bg, environment=envs, color_mapping=cmap, warnings=w, width=iw, height=ih,
                          exposure=view.exposure, uvw=uvw_tables(chans, mats, mc.m, w),
-                         obj_axes=object_axes(chans, mats, mc.m), tri_fog=_fog_table(fogs))
+                         obj_axes=object_axes(chans, mats, mc.m), tri_fog=_fog_table(fogs), sampling=sampling,
+                         pixel_filter=pixel_filter, region=region, save_alpha=save_alpha)
+
+
+MAX_COORDINATE = 1e30
+"""World coordinates beyond this do not survive the single-precision ray tracer (embree works in
+float32, whose products of such values overflow): an object reaching past it is skipped."""
+
+
+def _placeable(vw: np.ndarray, node: Any, geom: Any, w: Warnings) -> bool:
+    """Whether a placed mesh's world vertices can be rendered; warns, naming the Node, when not."""
+    finite = np.isfinite(vw).all(axis=1)
+    if not finite.all():
+        w.add(BAD_VALUE, node, f"Node {node.name}: {int((~finite).sum())} of the {len(vw)} vertices of {geom.type} "
+              f"{geom.name} are not finite in world space; the object is skipped")
+        return False
+    if vw.size and np.abs(vw).max() > MAX_COORDINATE:
+        w.add(BAD_VALUE, node, f"Node {node.name}: {geom.type} {geom.name} reaches {np.abs(vw).max():.3g} in world "
+              f"space, beyond what single-precision ray tracing handles ({MAX_COORDINATE:g}); the object is skipped")
+        return False
+    return True
 
 
 def uvw_tables(chans: list[tuple], mats: list[np.ndarray], m: Materials, w: Warnings) -> dict[int, np.ndarray]:

@@ -16,13 +16,16 @@ from typing import Any
 
 import numpy as np
 
+from .._fsutil import not_a_regular_file
 from ..parse import Scene
 from .geometry import mesh_of
+from .safety import written_transform_is_finite
 from ..vray.params import PluginView
 from .codes import (APPROXIMATED, BAD_VALUE, INCOMPLETE_SCENE, UNREADABLE_INPUT, UNSUPPORTED_PARAMETER,
                     UNSUPPORTED_PLUGIN, Warnings)
 
 LM_PER_W = 683.0
+MAX_IES_BYTES = 64 << 20    # an LM-63 file is a few kilobytes; anything near this is not one
 
 
 @dataclass
@@ -45,6 +48,7 @@ class LightDesc:
     shadows: bool = True            # False: shadow rays are not traced (nothing occludes it)
     env: Any = None                 # dome: environment.Environment (radiance, importance sampling)
     env_spec: Any = None            # dome: what mirror bounces see (None: ``env``)
+    affect_alpha: bool = True       # dome: seen by the camera, it makes the alpha opaque (V-Ray's affect_alpha)
 
 
 
@@ -75,6 +79,9 @@ def scene_lights(scene: Scene, w: Warnings, up: np.ndarray, base_dir: str = ".")
             if not v.flag(flag, 1):
                 w.add(UNSUPPORTED_PARAMETER, p, f"{p.type} {p.name}: {flag}=0 is ignored (the light reaches every "
                       "lobe)", flag)
+        if not written_transform_is_finite(v):
+            w.add(BAD_VALUE, p, f"{p.type} {p.name}: 'transform' is not finite; the light is left out", "transform")
+            continue
         m = v.transform()
         if p.type == "SunLight":
             col = np.zeros(3)                                  # set from sky.py below
@@ -132,6 +139,7 @@ def scene_lights(scene: Scene, w: Warnings, up: np.ndarray, base_dir: str = ".")
         elif kind == "dome":
             d.spherical = v.flag("dome_spherical", 0)
             d.invisible = v.flag("invisible", 0)
+            d.affect_alpha = v.flag("affect_alpha", 1)
             d.axes = np.eye(3)
             d.axes[:, 2] = up
         if units and kind in ("direct", "dome", "ies", "sun"):
@@ -226,6 +234,11 @@ def _ies_light(v: PluginView, d: LightDesc, w: Warnings, base_dir: str, ms: floa
     path = str(v.value("ies_file") or "")
     full = path if os.path.isabs(path) else os.path.join(base_dir, path)
     try:
+        why = not_a_regular_file(full)          # a FIFO would block, /dev/zero fill the memory
+        if why:
+            raise IESError(why)
+        if os.path.getsize(full) > MAX_IES_BYTES:
+            raise IESError(f"{os.path.getsize(full)} bytes is too big for a photometric file")
         with open(full, encoding="latin-1") as fh:
             prof = parse_ies(fh.read())
     except (OSError, IESError) as exc:

@@ -25,6 +25,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .._fsutil import not_a_regular_file
 from ..parse import AColor, Color, Matrix, OutputRef, PluginRef, Scene
 from ..vray.bitmap import Transfer, transfer
 from ..vray.params import PluginView
@@ -293,11 +294,17 @@ def load_image(path: str, buf: Any, w: Warnings) -> np.ndarray | None:
         return _IMAGE_CACHE[key]
     try:
         import OpenImageIO as oiio
+        from .textures import check_image_size
         ib = oiio.ImageBuf(path)
+        spec = ib.spec()
+        check_image_size(spec.width, spec.height, spec.nchannels)
         px = np.asarray(ib.get_pixels(oiio.FLOAT), dtype=np.float64)
-        is_float = ib.spec().format.basetype in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE)
+        if px.ndim < 2 or px.size == 0 or ib.has_error:
+            raise ValueError(ib.geterror() or "no pixels")
+        is_float = spec.format.basetype in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE)
     except Exception as exc:  # noqa: BLE001 - an unreadable image is a warning, not a crash
-        w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: cannot read '{path}' ({exc})", "file")
+        w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: cannot read '{path}' ({exc}); the environment shows "
+              "its fallback colour", "file")
         return None
     if px.ndim == 2:
         px = px[:, :, None]
@@ -357,6 +364,11 @@ class EnvResolver:
             return None
         path = str(w.view(buf).value("file") or "")
         full = path if os.path.isabs(path) else os.path.join(self.base_dir, path)
+        why = not_a_regular_file(full) if path else None
+        if why:
+            w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: file '{path}' {why}; the environment shows its "
+                  "fallback colour", "file")
+            return None
         if not path or not os.path.isfile(full):
             w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: file '{path}' not found", "file")
             return None

@@ -20,12 +20,14 @@ from typing import Any
 
 import numpy as np
 
+from .._fsutil import not_a_regular_file
 from ..parse import PluginRef, Scene, Transform
 from ..vray.mesh import MapChannel, mesh_sample
 from ..vray.vrmesh import read_vrmesh
 from ..vray.params import referenced
-from .codes import (APPROXIMATED, INCOMPLETE_SCENE, UNREADABLE_INPUT, UNSUPPORTED_PARAMETER, UNSUPPORTED_PLUGIN,
-                    Warnings)
+from .codes import (APPROXIMATED, BAD_VALUE, INCOMPLETE_SCENE, UNREADABLE_INPUT, UNSUPPORTED_PARAMETER,
+                    UNSUPPORTED_PLUGIN, Warnings)
+from .safety import written_transform_is_finite
 
 
 class MeshArrays(tuple):
@@ -110,6 +112,10 @@ def mesh_of(scene: Scene, geom: Any, w: Warnings, base_dir: str, depth: int = 0)
             w.add(UNSUPPORTED_PARAMETER, geom, f"GeomMeshFile {geom.name}: only .vrmesh files are read ({path!r} "
                   "skipped)", "file")
             return None
+        why = not_a_regular_file(full)
+        if why:
+            w.add(UNREADABLE_INPUT, geom, f"GeomMeshFile {geom.name}: {path!r} {why}; the object is skipped", "file")
+            return None
         try:
             tri = read_vrmesh(full).mesh()
         except Exception as exc:  # noqa: BLE001 - reported, the object is skipped
@@ -176,6 +182,9 @@ def _row_values(row: list, use_time: bool, use_add: bool, use_vis: bool, w: Warn
         w.add(UNREADABLE_INPUT, inst, f"{label}: an instance row is not [id, transform, velocity, ..., node]; it is "
               "skipped", "instances")
         return None
+    if not np.isfinite(row[1].to_4x4()).all():
+        w.add(BAD_VALUE, inst, f"{label}: an instance transform is not finite; that instance is skipped", "instances")
+        return None
     k = 3
     if use_time:
         if len(row) > k + 1 and isinstance(row[k], (int, float)) and isinstance(row[k + 1], (int, float)):
@@ -185,7 +194,7 @@ def _row_values(row: list, use_time: bool, use_add: bool, use_vis: bool, w: Warn
                   "without it", "instances")
     mtl = geo = None
     visible = True
-    if use_add and k < len(row) and isinstance(row[k], (int, float)):
+    if use_add and k < len(row) and isinstance(row[k], (int, float)) and 0 <= row[k] < 2 ** 32:
         flags = int(row[k])
         k += 1
         for bit in range(32):
@@ -254,6 +263,9 @@ def place_node(scene: Scene, node: Any, owner: np.ndarray, w: Warnings, out: lis
     g = geo_override if geo_override is not None else v.follow("geometry")
     if g is None:
         w.add(INCOMPLETE_SCENE, node, f"Node {node.name}: no geometry; skipped", "geometry")
+        return
+    if not written_transform_is_finite(v):
+        w.add(BAD_VALUE, node, f"Node {node.name}: 'transform' is not finite; the object is skipped", "transform")
         return
     m = owner @ v.transform()
     if g.type in INSTANCERS:

@@ -90,6 +90,8 @@ def parse_ies(text: str) -> IESProfile:
         nums = [float(t) for t in " ".join(lines[k + 1:]).replace(",", " ").split()]
     except ValueError as exc:
         raise IESError(f"non-numeric data after TILT ({exc})") from None
+    if not np.isfinite(nums).all():
+        raise IESError("a number after TILT is not finite")
     pos = 0
     if tilt == "INCLUDE":
         if len(nums) < 2:

@@ -19,6 +19,7 @@ passed through; depth is measured from the camera.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -29,6 +30,8 @@ from .compile import CompiledScene
 from .film import pixel_slice
 from .lights import LightSet
 from .materials import lookup, select
+from .sequence import (BSDF, LIGHT, MAX_BOUNCES, OPACITY, ROULETTE, SELECT, SHADOW, SHADOW_LAYERS,
+                       GeneratorSampler)
 from .textures import Hits
 
 EPS_REL = 1e-5
@@ -63,6 +66,8 @@ class Tracer:
         self.hi = np.max(pts, axis=0)
         self.margin = 1e-3 * max(float(np.linalg.norm(self.hi - self.lo)), 1e-300)
         self.dome_visible = self.lights.dome is not None and not self.lights.dome.invisible
+        # camera rays that escape to a visible dome with affect_alpha on are opaque in the alpha
+        self.dome_alpha = self.dome_visible and bool(self.lights.dome.affect_alpha)
         if cs.tri_fog is not None:   # per-triangle VolumeFog rows as ids into their few distinct rows
             tab, fid = np.unique(cs.tri_fog, axis=0, return_inverse=True)
             self.fog_id, self.fog_tab, self.fog_on = fid.reshape(-1).astype(np.int32), tab, max3(tab) > 0
@@ -83,10 +88,12 @@ class Tracer:
             return o
         return o + t0[:, None] * d
 
-    def _visible(self, org: np.ndarray, wi: np.ndarray, tmax: np.ndarray, rng: np.random.Generator
-                 ) -> np.ndarray:
+    def _visible(self, org: np.ndarray, wi: np.ndarray, tmax: np.ndarray, sampler: Any, keys: np.ndarray,
+                 depth: np.ndarray) -> np.ndarray:
         """Shadow-ray visibility (N,) 0 or 1 over [0, tmax). Surfaces of opacity < 1 let the ray
-        through with probability 1 - opacity (stochastic transmittance, up to 32 such layers)."""
+        through with probability 1 - opacity (stochastic transmittance, up to 32 such layers); the
+        random numbers of layer i are the ``SHADOW + 2 i`` dimensions of the paths ``keys`` at
+        bounce ``depth``."""
         blocked = self.accel.occluded(org, wi, tmax)
         vis = (~blocked).astype(np.float64)
         mat = self.cs.materials
@@ -94,7 +101,7 @@ class Tracer:
             return vis
         act = np.nonzero(blocked)[0]
         o, dd, tm = org[act], wi[act], tmax[act]
-        for _ in range(32):
+        for layer in range(SHADOW_LAYERS):
             prim, bu, bv, t = self.accel.intersect(o, dd)
             hit = (prim >= 0) & (t < tm)
             vis[act[~hit]] = 1.0
@@ -104,10 +111,10 @@ class Tracer:
             act, o, dd, tm = act[h], o[h], dd[h], tm[h]
             prim, bu, bv, t = prim[h], bu[h], bv[h], t[h]
             front = dot(self.cs.ng[prim], -dd) > 0
-            mid, absorbed = select(mat, self.cs.tri_mat[prim], front, rng.random(len(h)),
-                                   np.abs(dot(self.cs.ng[prim], dd)))
+            u = sampler.uniform(keys[act], depth[act], SHADOW + 2 * layer, 2)
+            mid, absorbed = select(mat, self.cs.tri_mat[prim], front, u[:, 0], np.abs(dot(self.cs.ng[prim], dd)))
             sh = lookup(mat, mid, Hits(prim, bu, bv, self.cs.uvw) if mat["textures"] else None)
-            go = ~absorbed & (rng.random(len(h)) >= sh["opacity"])
+            go = ~absorbed & (u[:, 1] >= sh["opacity"])
             if not go.any():
                 break
             act, o, dd, tm, t, prim = act[go], o[go], dd[go], tm[go], t[go], prim[go]
@@ -130,20 +137,25 @@ class Tracer:
             tl[sub], le[sub], lp[sub] = ls.hit(rows(o, sub), rows(d, sub), t[sub], camera)
         return tl, le, lp
 
-    def trace(self, px: np.ndarray, py: np.ndarray, rng: np.random.Generator, stats: PassStats,
+    def trace(self, px: np.ndarray, py: np.ndarray, sampler: Any, stats: PassStats,
               aov: dict[str, np.ndarray] | None = None, camera_u: np.ndarray | None = None,
               wave: int | None = None) -> np.ndarray:
         """Radiance of one path per pixel; with ``aov`` also the first hit's albedo (diffuse colour),
-        shading normal (facing the camera) and distance along the camera ray, written per ray
-        (zero where the camera ray escapes). ``wave``: at most this many paths in flight; new
+        shading normal (facing the camera), distance along the camera ray, alpha, hit flag and
+        transparent-background radiance, written per ray (see parallel.AOV_CHANNELS; nothing where
+        the camera ray escapes). ``sampler`` gives each path's random numbers by its index in the
+        batch and its bounce (sequence.Sampler: the same numbers whatever else is in the batch; a
+        NumPy Generator is accepted too). ``wave``: at most this many paths in flight; new
         camera paths start whenever half the slots are free (path regeneration), so the arrays
         stay wide (and cache-sized) while a call traces many more samples, and the few-path tail
         of the last bounces is paid once per call instead of once per wave. ``camera_u`` (n, 2) pixel
         positions in [0, 1)^2, or (n, 4) with the lens positions (depth of field) after them."""
         cs, ls, mat = self.cs, self.lights, self.cs.materials
+        if isinstance(sampler, np.random.Generator):
+            sampler = GeneratorSampler(sampler)
         n = len(px)
         stats.paths += n
-        u_cam = rng.random((n, 2)) if camera_u is None else camera_u
+        u_cam = sampler.uniform(np.arange(n), MAX_BOUNCES - 1, 0, 4) if camera_u is None else camera_u
         width = n if wave is None else max(1, min(n, wave))
         out = np.zeros((n, 3))
         sel_on = bool(mat["kind"].any())
@@ -163,14 +175,19 @@ class Tracer:
         depth = np.zeros(0, np.int64)
         started = 0
         clip_on = cs.camera.clip is not None
+        dome_mask = cs.camera.projection == "domemaster"
         far_left = np.zeros(0)          # camera paths: distance left to the far clipping plane
         while True:
             if started < n and 2 * idx.size <= width:   # start camera paths in the free slots
                 new = np.arange(started, min(n, started + width - idx.size))
                 started += new.size
-                lens_u = u_cam[new, 2:4] if u_cam.shape[1] >= 4 else rng.random((new.size, 2))
+                lens_u = u_cam[new, 2:4] if u_cam.shape[1] >= 4 else sampler.uniform(new, MAX_BOUNCES - 1, 2, 2)
                 o_c, d_c = cs.camera.generate(px[new].astype(np.float64), py[new].astype(np.float64),
                                               u_cam[new, :2], lens_u)
+                if dome_mask:   # outside the Domemaster circle: no ray, nothing in any layer
+                    inside = cs.camera.inside(px[new] + u_cam[new, 0], py[new] + u_cam[new, 1])
+                    if not inside.all():
+                        new, o_c, d_c = new[inside], o_c[inside], d_c[inside]
                 b = new.size
                 if clip_on:   # RenderView clipping: start at the near plane, stop at the far one
                     t_near, t_far = cs.camera.clip_distances(d_c)
@@ -204,7 +221,21 @@ class Tracer:
             if hli.size:
                 w = _mis(spec[hli], pdf_prev[hli], lpdf[hli])
                 out[idx[hli]] += rows(beta, hli) * rows(le, hli) * w[:, None]
+                if aov is not None:     # a visible light seen first: opaque, at its distance
+                    lw = hli[aov_wait[hli]]
+                    if lw.size:
+                        aov["alpha"][idx[lw], 0] = 1.0
+                        aov["hit"][idx[lw], 0] = 1.0
+                        aov["depth"][idx[lw], 0] = aov_t[lw] + tl[lw]
             escaped = np.flatnonzero((prim < 0) & ~hl)
+            bg_rows = bg_before = None
+            if aov is not None and escaped.size:   # the first hit is the background
+                bg_rows = idx[escaped[aov_wait[escaped]]]
+                if self.dome_alpha:
+                    aov["alpha"][bg_rows, 0] = 1.0
+                    bg_rows = None
+                elif bg_rows.size:
+                    bg_before = out[bg_rows]
             for miss, camera in _by_camera(escaped, cam[escaped]):
                 # dome / SettingsEnvironment / sun disks; camera rays see the background
                 d_m, beta_m = rows(d, miss), rows(beta, miss)
@@ -222,6 +253,8 @@ class Tracer:
                     out[idx[miss]] += bg_env.radiance(d_m)
                 elif camera and not self.dome_visible and cs.background.max() > 0:
                     out[idx[miss]] += cs.background
+            if bg_rows is not None and bg_rows.size:   # what the transparent background added
+                aov["background"][bg_rows] += out[bg_rows] - bg_before
             keep = np.nonzero((prim >= 0) & ~hl)[0]
             idx, prim, bu, bv, d, beta = idx[keep], prim[keep], bu[keep], bv[keep], rows(d, keep), rows(beta, keep)
             spec, pdf_prev = spec[keep], pdf_prev[keep]
@@ -256,7 +289,7 @@ class Tracer:
             live = (cg != 0) & finite3(p)
             mid = cs.tri_mat[prim]
             if sel_on:      # Mtl2Sided by side, BRDFLayered by weight
-                mid, absorbed = select(mat, mid, front, rng.random(m), np.abs(cg))
+                mid, absorbed = select(mat, mid, front, sampler.uniform(idx, depth, SELECT)[:, 0], np.abs(cg))
                 live &= ~absorbed
             sh = lookup(mat, mid, Hits(prim, bu, bv, cs.uvw) if tex_on else None)
             if cs.tri_fog is not None:   # a Node's volume (VolumeFog) replaces its material's fog
@@ -265,7 +298,7 @@ class Tracer:
                                      sh.get("fog", np.zeros((m, 3))))
             through = np.zeros(m, bool)
             if opacity_on:  # stochastic opacity: continue unshaded with probability 1 - opacity
-                through = live & (rng.random(m) >= sh["opacity"])
+                through = live & (sampler.uniform(idx, depth, OPACITY)[:, 0] >= sh["opacity"])
             shade = live & ~through
             if aov is not None and aov_wait.any():   # the first hit that is not passed through
                 wa = np.nonzero(aov_wait & ~through)[0]
@@ -273,6 +306,8 @@ class Tracer:
                 aov["albedo"][at] = rows(sh["diffuse"], wa)
                 aov["normal"][at] = rows(nsf, wa)
                 aov["depth"][at, 0] = aov_t[wa]
+                aov["alpha"][at, 0] = 1.0
+                aov["hit"][at, 0] = 1.0
                 aov_wait = aov_wait & through
             emis = sh["emission"]
             if emis.max() > 0:
@@ -328,7 +363,7 @@ class Tracer:
             smooth = shade & ((pd > 0) | (glossy & (pr > 0)))
             sel = np.nonzero(smooth)[0]
             if sel.size and ls.n:
-                wi, dist, li, lp, ldelta = ls.sample(rows(p, sel), rng.random((sel.size, 3)))
+                wi, dist, li, lp, ldelta = ls.sample(rows(p, sel), sampler.uniform(idx[sel], depth[sel], LIGHT, 3))
                 fc, bp = bsdf(sel, wi)
                 lp = np.where(np.isfinite(lp), lp, 0.0)
                 w = np.where(ldelta, 1.0, lp * lp / np.maximum(lp * lp + bp * bp, 1e-300))
@@ -338,11 +373,11 @@ class Tracer:
                     s2 = sel[ok]
                     org = rows(p, s2) + rows(ngf, s2) * eps[s2, None]
                     tmax = np.where(np.isfinite(dist[ok]), dist[ok] * (1.0 - 1e-6) - eps[s2], 1e30)
-                    vis = self._visible(org, rows(wi, ok), np.maximum(tmax, 0.0), rng)
+                    vis = self._visible(org, rows(wi, ok), np.maximum(tmax, 0.0), sampler, idx[s2], depth[s2])
                     seen = np.flatnonzero(vis > 0)       # vis is 0 or 1
                     out[idx[s2[seen]]] += rows(contrib, ok[seen])
             # BSDF sampling
-            u = rng.random((m, 3))
+            u = sampler.uniform(idx, depth, BSDF, 3)
             pick = (u[:, 0] >= qr).astype(np.int8) + (u[:, 0] >= qr + qt)   # 0 reflect, 1 refract, 2 diffuse
             alive = shade & (tot > 0)
             new_d = np.zeros((m, 3))
@@ -405,7 +440,7 @@ class Tracer:
             rr = depth + 1 >= self.rr_depth    # Russian roulette from the rr_depth-th bounce on
             if rr.any():
                 q = np.minimum(max3(beta), 0.95)
-                alive &= (rng.random(m) < q) | ~rr
+                alive &= (sampler.uniform(idx, depth, ROULETTE)[:, 0] < q) | ~rr
                 beta = beta / np.where(alive & rr, q, 1.0)[:, None]
             alive &= depth < self.max_depth
             k = np.nonzero(alive)[0]

@@ -32,6 +32,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .._fsutil import not_a_regular_file
 from ..parse import AColor, Color, OutputRef, PluginRef, Scene
 from ..vray.bitmap import transfer
 from ..vray.params import PluginView
@@ -41,6 +42,18 @@ from .codes import (APPROXIMATED, INCOMPLETE_SCENE, UNREADABLE_INPUT, UNSUPPORTE
 _MODES = {0: "result_a", 1: "result_b", 2: "product", 3: "sum", 4: "difference", 5: "power", 6: "division",
           7: "minimum", 8: "maximum", 9: "absolute_difference", 22: "average"}
 FIRST_CHANNEL = -1   # "the first channel the mesh has" (UVWGenChannel uvw_channel=-1, or no uvwgen at all)
+
+
+MAX_IMAGE_BYTES = 4 << 30   # a texture bigger than this when decoded to float is refused (warned), not read
+
+
+def check_image_size(width: int, height: int, channels: int) -> None:
+    """Raise ValueError when an image's header promises more pixels than a render can hold."""
+    need = int(width) * int(height) * max(int(channels), 1) * 4
+    if width <= 0 or height <= 0:
+        raise ValueError(f"the header says {width}x{height} pixels")
+    if need > MAX_IMAGE_BYTES:
+        raise ValueError(f"{width}x{height}x{channels} pixels would need {need / 2 ** 30:.1f} GiB as float")
 
 
 def _view(plugin: Any) -> PluginView:
@@ -494,17 +507,27 @@ class TextureEvaluator:
         if key in self.images:
             return self.images[key]
         self.images[key] = None
+        why = not_a_regular_file(full) if path else None
+        if why:
+            self.w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: file '{path}' {why}; the texture shows its "
+                       "fallback colour", "file")
+            return None
         if not path or not os.path.isfile(full):
             self.w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: file '{path}' not found", "file")
             return None
         try:
             import OpenImageIO as oiio
             ib = oiio.ImageBuf(full)
-            is_float = ib.spec().format.basetype in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE)
-            is_byte = ib.spec().format.basetype == oiio.UINT8
+            spec = ib.spec()
+            check_image_size(spec.width, spec.height, spec.nchannels)
+            is_float = spec.format.basetype in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE)
+            is_byte = spec.format.basetype == oiio.UINT8
             px = np.asarray(ib.get_pixels(oiio.UINT8 if is_byte else oiio.FLOAT))
+            if px.ndim < 2 or px.size == 0 or ib.has_error:
+                raise ValueError(ib.geterror() or "no pixels")
         except Exception as exc:  # noqa: BLE001 - any image library failure is a warning, not a crash
-            self.w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: cannot read '{path}' ({exc})", "file")
+            self.w.add(UNREADABLE_INPUT, buf, f"BitmapBuffer {buf.name}: cannot read '{path}' ({exc}); the texture "
+                       "shows its fallback colour", "file")
             return None
         if px.ndim == 2:
             px = px[:, :, None]
