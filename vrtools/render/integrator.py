@@ -72,6 +72,16 @@ class Tracer:
             tab, fid = np.unique(cs.tri_fog, axis=0, return_inverse=True)
             self.fog_id, self.fog_tab, self.fog_on = fid.reshape(-1).astype(np.int32), tab, max3(tab) > 0
 
+    def warm(self) -> None:
+        """Build every BVH now (embree builds one on its first query), e.g. before worker processes
+        are forked, so that they share it instead of each building its own."""
+        o, d = np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]])
+        for accel in (self.accel, self.lights.mesh_accel):
+            if accel is not None:
+                accel.intersect(o, d)
+                accel.occluded(o, d, np.ones(1))
+                accel.rays = 0
+
     def _advance(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
         """Move far camera origins up to the scene's bounds (in float64) before the float32 trace."""
         tn = tf = None

@@ -8,7 +8,7 @@ batch: any split of the image -- chunks, processes, Dask tiles (``vrtools.execut
 same image bit for bit.
 
 :class:`ProcessRunner` runs a round on worker processes forked after the scene is compiled (they
-share its arrays copy-on-write and build their own ray-tracing BVH); the active pixels go to them
+share its arrays and its ray-tracing BVH, built before the fork, copy-on-write); the active pixels go to them
 and the sums come back through shared memory, so only a few numbers per task cross a pipe.
 """
 
@@ -175,8 +175,7 @@ def _worker_init() -> None:
     for name in ("SIGTERM", "SIGHUP"):
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), signal.SIG_DFL)
-    st = _FORKED
-    st["tracer"] = Tracer(st["cs"], max_depth=st["max_depth"], threaded=True)
+
 
 
 def _worker_task(task: tuple[int, int, int, int]) -> tuple[int, int, int]:
@@ -201,8 +200,10 @@ class ProcessRunner:
         self.rays = 0
         self.pixels = _shared((n_pixels,), np.int64)
         self.sums = _shared((n_pixels, WIDTH), np.float64)
+        tracer = Tracer(cs, max_depth=max_depth, threaded=True)
+        tracer.warm()          # one BVH, built here and shared copy-on-write by the workers
         _FORKED.clear()
-        _FORKED.update(cs=cs, max_depth=max_depth, seed=seed, ld=low_discrepancy, pixels=self.pixels, sums=self.sums)
+        _FORKED.update(cs=cs, tracer=tracer, seed=seed, ld=low_discrepancy, pixels=self.pixels, sums=self.sums)
         self.pool = mp.get_context("fork").Pool(jobs, initializer=_worker_init)
 
     def run(self, pixels: np.ndarray, first: int, k: int) -> tuple[np.ndarray, PassStats]:
@@ -234,14 +235,19 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+MIN_PARALLEL_SAMPLES = 1 << 18
+"""Renders of fewer samples run in this process: forking workers and building their BVHs costs
+about 0.05-0.3 s, a render of 262k samples about 0.3-1 s on one core."""
+
+
 def make_runner(cs: Any, *, jobs: int, max_depth: int, seed: int, n_pixels: int, expected_samples: float,
                 low_discrepancy: bool = True) -> LocalRunner | ProcessRunner:
     """The runner for a render: worker processes when ``jobs`` > 1 and the render is big enough to
-    pay for starting them (about a million samples), else this process."""
-    if jobs > 1 and expected_samples >= 1 << 20 and hasattr(os, "fork"):
+    pay for starting them (MIN_PARALLEL_SAMPLES), else this process."""
+    if jobs > 1 and expected_samples >= MIN_PARALLEL_SAMPLES and hasattr(os, "fork"):
         return ProcessRunner(cs, max_depth, seed, jobs, n_pixels, low_discrepancy)
     return LocalRunner(cs, max_depth, seed, low_discrepancy)
 
 
-__all__ = ["AOV_CHANNELS", "CHUNK", "LENS", "LocalRunner", "ProcessRunner", "R2", "Sums", "WAVE", "WIDTH",
+__all__ = ["AOV_CHANNELS", "CHUNK", "LENS", "LocalRunner", "MIN_PARALLEL_SAMPLES", "ProcessRunner", "R2", "Sums", "WAVE", "WIDTH",
            "camera_u", "default_jobs", "make_runner", "new_aovs", "trace_pixels"]
