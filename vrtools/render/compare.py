@@ -29,6 +29,8 @@ from typing import Any
 
 import numpy as np
 
+from .output import write_atomically
+
 REC709 = np.array([0.2126, 0.7152, 0.0722])
 RELMSE_EPS = 0.01
 
@@ -324,23 +326,7 @@ def write_png(path: str, img: np.ndarray) -> None:
     data = np.ascontiguousarray((np.clip(img, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8))
     spec = oiio.ImageSpec(w, h, 3, oiio.UINT8)
     spec.attribute("DateTime", "")
-    folder, base = os.path.split(os.path.abspath(path))
-    ext = os.path.splitext(path)[1] or ".png"
-    tmp = os.path.join(folder, f".{base}.{os.getpid()}.tmp{ext}")
-    out = oiio.ImageOutput.create(tmp)
-    if out is None:
-        raise OSError(f"cannot write {path}: {oiio.geterror()}")
-    try:
-        try:
-            if not out.open(tmp, spec) or not out.write_image(data):
-                raise OSError(f"cannot write {path}: {out.geterror()}")
-        finally:
-            out.close()
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_atomically(path, spec, data, os.path.splitext(path)[1] or ".png")
 
 
 __all__ = ["ChannelStats", "CompareError", "Comparison", "box_resize", "compare_files", "compare_images",

@@ -185,25 +185,7 @@ def write_image(path: str, img: np.ndarray, cm: dict[str, float], *, half: bool 
             spec.attribute("oiio:UnassociatedAlpha", 1)     # written as given, not un-premultiplied again
     if not any(name == "DateTime" for name, _, _ in metadata or []):
         spec.attribute("DateTime", "")         # OpenImageIO would add the time of writing (capDate)
-    # written beside the target under a temporary name, then renamed: never a half-written image
-    folder, base = os.path.split(os.path.abspath(path))
-    tmp = os.path.join(folder, f".{base}.{os.getpid()}.tmp{ext}")
-    out = oiio.ImageOutput.create(tmp)
-    if out is None:
-        raise OSError(f"cannot write {path}: {oiio.geterror()}")
-    try:
-        try:
-            if not out.open(tmp, spec):
-                raise OSError(f"cannot write {path}: {out.geterror()}")
-            if not out.write_image(data):
-                raise OSError(f"cannot write {path}: {out.geterror()}")
-        finally:
-            out.close()
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_atomically(path, spec, data, ext)
     return notes
 
 
@@ -235,3 +217,25 @@ def _write_all(result: "RenderResult", paths: list[str], half: bool, timestamp: 
             result.summary.warnings.append(d)
         result.summary.outputs.append(out)
     return list(paths)
+
+
+def write_atomically(path: str, spec: Any, data: np.ndarray, ext: str) -> None:
+    """Write ``data`` with OpenImageIO under a temporary name beside ``path`` ending in ``ext``
+    (which picks the format), then rename it: never a half-written image."""
+    import OpenImageIO as oiio
+    folder, base = os.path.split(os.path.abspath(path))
+    tmp = os.path.join(folder, f".{base}.{os.getpid()}.tmp{ext}")
+    out = oiio.ImageOutput.create(tmp)
+    if out is None:
+        raise OSError(f"cannot write {path}: {oiio.geterror()}")
+    try:
+        try:
+            if not out.open(tmp, spec) or not out.write_image(data):
+                raise OSError(f"cannot write {path}: {out.geterror()}")
+        finally:
+            out.close()
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
