@@ -565,12 +565,21 @@ def parse_block_body(block: Block) -> list[Param]:
             nl = text.rfind("\n", pos, start)
             append(Param(start, e.end(), m.group(1), node, nl + 1 if nl != -1 else start))
             pos = e.end()
-    except (_Fail, VrsceneError, AssertionError) as exc:
-        raise AssertionError(f"block '{block.type} {block.name}' at {block.start}: the scan accepted "
-                             f"what the reader does not ({exc})") from None
+    except (_Fail, VrsceneError, AssertionError):
+        return _read_block_params(reader, block)
     if _FAST_END_BLOCK.match(text, pos).end() != close:  # type: ignore[union-attr]
-        raise AssertionError(f"block '{block.type} {block.name}' at {block.start}: parameters end at {pos}")
+        return _read_block_params(reader, block)
     return params
+
+
+def _read_block_params(reader: "_Reader", block: Block) -> list[Param]:
+    """The parameters as the full reader reads the block: for the rare text the one-regex body
+    reader does not follow (the reader is the grammar; the fast scan only a shortcut to it)."""
+    full, end = reader.block(block.start)
+    if end != block.end:
+        raise AssertionError(f"block '{block.type} {block.name}' at {block.start}: the fast scan ends it at "
+                             f"{block.end}, the reader at {end}")
+    return full.params
 
 
 _FAST_END_BLOCK = re.compile(_FW)
