@@ -271,7 +271,9 @@ def test_killed_worker_is_retried_elsewhere(tcp: DaskExecutor, tmp_path: Path) -
     assert [r.value for r in results] == [2, 4, 6, 8]
     once = results[1]
     assert once.ok and once.retried and once.attempts == 2
-    assert all(not r.retried for r in results if r.index != 1)
+    # a task that finished on the killed worker before its result was fetched is computed again:
+    # under load that can happen to a neighbour, never more than once (one worker was killed once)
+    assert all(r.ok and r.attempts <= 2 for r in results if r.index != 1)
 
 
 @needs_dask

@@ -309,6 +309,22 @@ class _Base:
     def dashboard_link(self) -> str | None:
         return None
 
+    def _check_open(self) -> None:
+        if getattr(self, "_closed", False):
+            raise RuntimeError("the executor is closed")
+
+    def _prepare(self, fn: Callable[[Any], Any], items: Iterable[Any], retries: int,
+                 resolve: Callable[[Shared], Any]) -> tuple[list[Any], int]:
+        """The checks every ``map_tasks`` makes before any task runs (see :meth:`Executor.map_tasks`):
+        ``(items as a list, attempts allowed per task)``."""
+        self._check_open()
+        _check_fn(fn)
+        max_attempts = _check_retries(retries)
+        items = list(items)
+        for item in items:                      # a handle of another executor: say so now
+            _substitute(item, resolve)
+        return items, max_attempts
+
 
 # ----------------------------------------------------------------------------------------------
 # Local processes
@@ -404,12 +420,7 @@ class LocalExecutor(_Base):
     def map_tasks(self, fn: Callable[[Any], T], items: Iterable[Any], *, retries: int = 1,
                   on_progress: ProgressFn | None = None) -> Iterator[TaskResult[T]]:
         """See :meth:`Executor.map_tasks`: ``fn(item)`` for every item, results in input order."""
-        self._check_open()
-        _check_fn(fn)
-        max_attempts = _check_retries(retries)
-        items = list(items)
-        for item in items:                      # a handle of another executor: say so now
-            _substitute(item, self._resolve)
+        items, max_attempts = self._prepare(fn, items, retries, self._resolve)
         if self.jobs == 1:
             return self._in_process(fn, items, on_progress)
         try:
@@ -538,10 +549,6 @@ class LocalExecutor(_Base):
         self._notes = None
         if notes is not None:
             notes.close()
-
-    def _check_open(self) -> None:
-        if self._closed:
-            raise RuntimeError("the executor is closed")
 
     def _close(self, interrupted: bool) -> None:
         self._closed = True
@@ -729,12 +736,7 @@ class DaskExecutor(_Base):
     def map_tasks(self, fn: Callable[[Any], T], items: Iterable[Any], *, retries: int = 1,
                   on_progress: ProgressFn | None = None) -> Iterator[TaskResult[T]]:
         """See :meth:`Executor.map_tasks`: ``fn(item)`` for every item, results in input order."""
-        self._check_open()
-        _check_fn(fn)
-        max_attempts = _check_retries(retries)
-        items = list(items)
-        for item in items:
-            _substitute(item, self._future_of)
+        items, max_attempts = self._prepare(fn, items, retries, self._future_of)
         return self._run(fn, items, max_attempts, on_progress)
 
     def _run(self, fn: Callable[[Any], Any], items: list[Any], max_attempts: int,
@@ -751,10 +753,6 @@ class DaskExecutor(_Base):
             batch.cancel()
             if self._client is not None and self._client.status == "running":
                 anchor.release()        # and with it the start counts kept on the scheduler
-
-    def _check_open(self) -> None:
-        if self._closed:
-            raise RuntimeError("the executor is closed")
 
     def _close(self, interrupted: bool) -> None:
         self._closed = True
