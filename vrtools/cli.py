@@ -118,6 +118,34 @@ def jobs_option(help: str = "Parallel jobs (processes).", default: int = 1) -> C
     return click.option("-j", "--jobs", type=click.IntRange(1), default=default, show_default=True, help=help)
 
 
+SCHEDULER_HELP = ("Where the batch's tasks run: 'processes' (local worker processes, the default), 'local:N' "
+                  "(a Dask cluster of N processes on this machine) or tcp://HOST:PORT (a running Dask scheduler; "
+                  "needs vrtools[dask]). Default: $VRTOOL_SCHEDULER, else processes.")
+
+
+def scheduler_option(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``--scheduler ADDRESS`` for batch commands (see SCHEDULER_HELP); passes ``scheduler``
+    (None when not given: :func:`vrtools.executor.executor_for` then reads $VRTOOL_SCHEDULER)."""
+    return click.option("--scheduler", default=None, metavar="ADDRESS", help=SCHEDULER_HELP)(fn)
+
+
+def open_executor(scheduler: str | None, jobs: int | None, *, quiet: bool = False) -> Any:
+    """The executor of a batch command (:func:`vrtools.executor.executor_for`), its errors as the
+    CLI reports them: a bad ``--scheduler`` is a usage error; no Dask installed names the extra and
+    an unreachable scheduler is an input error (both exit 2, through :func:`handle_errors`). On a
+    Dask cluster, where the tasks run and the dashboard's address go to stderr (unless ``quiet``)."""
+    from .executor import executor_for
+    try:
+        ex = executor_for(scheduler, jobs)
+    except ValueError as err:
+        where = "--scheduler" if scheduler is not None else "$VRTOOL_SCHEDULER"
+        raise click.UsageError(f"{where}: {err}") from None
+    if ex.kind == "dask" and not quiet:
+        link = ex.dashboard_link
+        click.echo(f"vrtool: running on {ex.describe()}" + (f"; dashboard: {link}" if link else ""), err=True)
+    return ex
+
+
 def output_format_option(*formats: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """``--output-format text|json|...`` (default text) and ``--json``, its alias for
     ``--output-format json``; the command gets ``output_format`` only."""
@@ -452,32 +480,103 @@ def _convert_reporters(inputs: list[str], quiet: bool, stream: Any = None) -> tu
 
 
 def _convert_one(job: tuple[list[str], str, Any, bool]) -> list[Any]:
-    from .convert.pipeline import convert as run, convert_nodes
-    from .convert.pipeline import convert_frames_per_file
+    """A single conversion (not a batch), in this process, with its stage lines or progress bar
+    on a terminal; its input error is the command's."""
+    from .convert.batch import convert_any
     inputs, output, options, quiet = job
     tell, bar = _convert_reporters(inputs, quiet)
-    if options.per_node:
-        return convert_nodes(inputs, output, options, tell)
     try:
-        if options.one_frame_per_file:
-            return convert_frames_per_file(inputs, output, options, tell, bar)
-        return [run(inputs, output, options, tell, bar)]
+        return convert_any(inputs, output, options, tell, None if options.per_node else bar)
     finally:
         if bar is not None:
             bar.close()
 
 
-def _convert_job(job: tuple[list[str], str, Any, bool]) -> tuple[list[Any], str | None]:
-    """One batch job, its input error caught: (results, None) or ([], the message naming the
-    file). The same in this process (``--jobs 1``) and in a worker (``--jobs 2``), so a bad file
-    in a batch is reported and skipped the same way by both."""
-    from .convert.mesh import MeshError
-    try:
-        return _convert_one(job), None
-    except MeshError as err:
-        return [], str(err)
-    except OSError as err:
-        return [], f"vrtool: {err}"
+def _print_convert_result(result: Any) -> None:
+    """A conversion's summary line and its notes, on stdout."""
+    click.echo(result.summary())
+    for note in result.notes:
+        click.echo(f"  note: {note.message}")
+
+
+def _clear_bar(bar: Any) -> None:
+    """Wipe a progress bar's unfinished line from the terminal before a result is printed, and
+    have it drawn again at its next report."""
+    if bar is not None and bar.open:
+        click.echo("\r\x1b[K", err=True, nl=False)
+        bar.open, bar.shown = False, None
+
+
+def _report_batch_item(item: Any, as_json: bool, quiet: bool) -> None:
+    """One finished job of a batch: a note when it was run again (stderr), its error (stderr) or
+    its results (stdout; in JSON they are printed at the end)."""
+    if item.retried and not quiet:
+        click.echo(f"vrtool: note: {item.input} was converted again after a worker process died "
+                   f"({item.attempts} attempts)", err=True)
+    if item.error is not None:
+        click.echo(item.error, err=True)
+    if not as_json and not quiet:
+        for r in item.results:
+            _print_convert_result(r)
+
+
+def _check_batch_outputs(items: list[Any], quiet: bool) -> list[str]:
+    """After a batch: remove what killed workers left half-written (a note each), and the message
+    of every output a result names that does not exist here (printed on stderr)."""
+    from .convert.batch import missing_outputs, remove_stale_temporaries
+    for path in remove_stale_temporaries(items):
+        if not quiet:
+            click.echo(f"vrtool: note: removed {path}, left by a worker process that died while writing it", err=True)
+    messages = [f"vrtool: {path}: a worker reported writing it, but it does not exist here (the workers of a "
+                "remote Dask scheduler write to their own disk and folder: give absolute paths on a file system "
+                "they share)" for path in missing_outputs(items)]
+    for message in messages:
+        click.echo(message, err=True)
+    return messages
+
+
+def _convert_batch(jobs: list[Any], scheduler: str | None, n_jobs: int | None, as_json: bool,
+                   quiet: bool) -> None:
+    """An OUT/ batch: every input a task on the executor, each result printed as it streams
+    back in input order, one progress bar over the tasks on a terminal. A bad file, or a task
+    whose worker died on every attempt, fails alone (exit 2 at the end); a task run again after
+    a worker died gets a note; every output the results name must exist here (else exit 2)."""
+    from .convert.batch import run_batch
+    from .progress import terminal_bar
+    items: list[Any] = []
+    with open_executor(scheduler, n_jobs, quiet=quiet) as ex:
+        bar = terminal_bar(f"convert {len(jobs)} files", quiet=quiet or as_json)
+        done = [0]
+
+        def progress(finished: int, total: int) -> None:
+            done[0] = finished
+            if bar is not None:
+                bar(f"{finished}/{total}", finished / total)
+
+        try:
+            for item in run_batch(ex, jobs, on_progress=progress):
+                items.append(item)
+                _clear_bar(bar)
+                _report_batch_item(item, as_json, quiet)
+                if bar is not None and done[0] < len(jobs):     # the bar again, below the lines printed
+                    progress(done[0], len(jobs))
+        finally:
+            if bar is not None:
+                bar.close()
+    missing = _check_batch_outputs(items, quiet)
+    errors = [item.error for item in items if item.error is not None]
+    if as_json:
+        click.echo(dumps_json({"results": [r.to_dict() for item in items for r in item.results],
+                               "errors": errors + missing,
+                               "retried": [{"input": item.input, "attempts": item.attempts}
+                                           for item in items if item.retried]}))
+    elif not quiet:
+        if errors:
+            click.echo(f"vrtool: {len(errors)} of {len(jobs)} input(s) failed", err=True)
+        if missing:
+            click.echo(f"vrtool: {len(missing)} output(s) missing", err=True)
+    if errors or missing:
+        sys.exit(EXIT_INPUT)
 
 
 def _mesh_info(path: str, options: Any) -> dict[str, Any]:
@@ -556,9 +655,14 @@ Dirty input: what has one obvious repair is repaired, each repair a note
 \b
 Batch: an OUT folder (existing, ending in '/', or, with several inputs, a
   name without an extension) is created and gets one file per input;
-  quoted wildcards ('in/*.obj') are expanded. A bad file is reported and
-  the others are converted (the same with any --jobs); the exit code is 2
-  if any input failed.
+  quoted wildcards ('in/*.obj') are expanded. Each input is a task on
+  local worker processes (--jobs, all cores by default) or on a Dask
+  cluster (--scheduler local:N or tcp://HOST:PORT); results are printed
+  in input order as they arrive. A bad file is reported and the others
+  are converted (the same with any --jobs or --scheduler); a task whose
+  worker process died is run again once (a note says so); the exit code
+  is 2 if any input failed or an output is missing afterwards. With a
+  remote scheduler, give paths its workers see.
 """
 
 
@@ -631,7 +735,10 @@ Batch: an OUT folder (existing, ending in '/', or, with several inputs, a
 @click.option("--proxy-node", help="To .vrscene: a Node whose GeomMeshFile loads this .vrmesh path.")
 @click.option("--format", "out_format", type=click.Choice(["vrmesh", "vrscene", "obj", "ply", "glb"]),
               default="vrmesh", show_default=True, help="Output format when OUT is a folder (batch).")
-@jobs_option("Parallel conversions in a batch (an OUT folder).")
+@click.option("-j", "--jobs", type=click.IntRange(1), default=None,
+              help="Parallel conversions in a batch (an OUT folder): local worker processes (default: all cores; "
+                   "1: one after the other in this process). A single conversion runs in this process.")
+@scheduler_option
 @output_format_option("text", "json")
 @quiet_option
 @handle_errors
@@ -644,10 +751,12 @@ def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: 
             unwrap_max_faces: int, faces_per_voxel: int, preview_faces: int,
             preview_type: str, node: str | None, apply_transform: bool,
             vrscene_frames: tuple[float, float] | None, whole_scene: bool, per_node: bool, no_nodes: bool,
-            proxy_node: str | None, out_format: str, jobs: int, output_format: str, quiet: bool) -> None:
+            proxy_node: str | None, out_format: str, jobs: int | None, scheduler: str | None, output_format: str,
+            quiet: bool) -> None:
     """Convert meshes: IN... OUT. OBJ, PLY, glTF/GLB, USD, Alembic, Houdini .geo/.bgeo, .vrscene and .vrmesh in; .vrmesh,
     .vrscene (GeomStaticMesh), OBJ (+ .mtl), PLY and GLB out, keeping materials, normals and UVs.
-    Several inputs into one .vrmesh make frames; an OUT folder converts each input on its own (with --jobs)."""
+    Several inputs into one .vrmesh make frames; an OUT folder converts each input on its own, each a task on
+    local worker processes (--jobs) or a Dask cluster (--scheduler)."""
     from pathlib import Path
     from .convert.pipeline import ConvertOptions
     if smooth_normals and smooth_angle is None:
@@ -677,52 +786,17 @@ def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: 
     inputs = _mesh_inputs(tuple(ins))
     if not inputs:
         raise click.UsageError("no mesh files among the inputs")
-    if _is_output_folder(out, len(inputs)):
-        Path(out).mkdir(parents=True, exist_ok=True)
-        jobs_list = [([i], str(Path(out) / f"{Path(i).stem}.{out_format}"), options, quiet) for i in inputs]
-    else:
-        jobs_list = [(inputs, out, options, quiet)]
-    results: list[Any] = []
-    failed: list[str] = []
-    if jobs > 1 and len(jobs_list) > 1:
-        jobs_list = [(i, o, opts, True) for i, o, opts, _ in jobs_list]    # no bars from parallel workers
-        from concurrent.futures import ProcessPoolExecutor
-        from .progress import terminal_bar
-        batch = terminal_bar(f"{len(jobs_list)} files, {jobs} jobs", quiet=quiet or as_json)
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            try:
-                for n, (rs, err) in enumerate(pool.map(_convert_job, jobs_list), 1):
-                    results.extend(rs)
-                    if err is not None:
-                        failed.append(err)
-                        click.echo(err, err=True)
-                    if batch is not None:
-                        batch(f"{n}/{len(jobs_list)}", n / len(jobs_list))
-            finally:
-                if batch is not None:
-                    batch.close()
-    elif len(jobs_list) == 1:
-        results.extend(_convert_one(jobs_list[0]))       # one conversion: its error is the command's
-    else:
-        for n, job in enumerate(jobs_list, 1):
-            if not quiet and not as_json and sys.stderr.isatty():
-                click.echo(f"[{n}/{len(jobs_list)}] {job[0][0]}", err=True)
-            rs, err = _convert_job(job)
-            results.extend(rs)
-            if err is not None:
-                failed.append(err)
-                click.echo(err, err=True)
-    if as_json:
-        click.echo(dumps_json({"results": [r.to_dict() for r in results], "errors": failed}))
-    elif not quiet:
-        for r in results:
-            click.echo(r.summary())
-            for note in r.notes:
-                click.echo(f"  note: {note.message}")
-    if failed:
-        if not quiet and not as_json:
-            click.echo(f"vrtool: {len(failed)} of {len(jobs_list)} input(s) failed", err=True)
-        sys.exit(EXIT_INPUT)
+    if not _is_output_folder(out, len(inputs)):
+        results = _convert_one((inputs, out, options, quiet))    # one conversion: its error is the command's
+        if as_json:
+            click.echo(dumps_json({"results": [r.to_dict() for r in results], "errors": [], "retried": []}))
+        elif not quiet:
+            for r in results:
+                _print_convert_result(r)
+        return
+    from .convert.batch import batch_jobs
+    Path(out).mkdir(parents=True, exist_ok=True)
+    _convert_batch(batch_jobs(inputs, out, options, fmt=out_format), scheduler, jobs, as_json, quiet)
 
 
 RENDER_EPILOG = """\b
@@ -733,6 +807,23 @@ Sampling: with none of --spp, --time and --noise-threshold the scene
   renders 64 spp. Any of the three replaces the scene's stop conditions; a
   scene whose settings never stop needs --spp or --time. The summary line
   names what stopped the render. See docs/render-sampling.md.
+
+\b
+Tiles and frames run as tasks on vrtools' executor: local worker processes
+  (-j of them, default one per core) or a Dask cluster (--scheduler local:N or
+  tcp://HOST:PORT; -j does not apply there). The workers read the scene file
+  themselves: on a cluster it and the output folder must be at the same path.
+  --tiles N     one image cut into N tiles, the same image bit for bit as
+                without --tiles; a time limit (--time, or the scene's) is
+                refused: each tile would stop at its own time
+  --frames A-B  frames A to B (also A, or A-B:STEP), each at its own time
+                (interpolate keys are frame numbers), written by its worker:
+                a run of # in the file name is the frame (out.####.exr ->
+                out.0001.exr), else .NNNN goes before the extension; a frame
+                that fails is reported and the others finish (exit 2)
+  Examples:
+    vrtool render scene.vrscene -o beauty.exr --tiles 16 --scheduler local:4
+    vrtool render shot.vrscene -o shot.####.exr --frames 1-24 --spp 64
 """
 
 
@@ -740,13 +831,13 @@ Sampling: with none of --spp, --time and --noise-threshold the scene
 @click.argument("scene", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", required=True, multiple=True, type=click.Path(dir_okay=False),
               help="out.exr (linear, with alpha and AOV layers) or out.png (RGBA); repeat to write several "
-                   "from one render.")
+                   "from one render. With --frames a pattern: out.####.exr, or out.exr for out.NNNN.exr.")
 @click.option("--spp", type=click.IntRange(1), default=None,
               help="Samples per pixel (exactly, or at most with --noise-threshold); replaces the scene's limits.")
 @click.option("--min-spp", type=click.IntRange(1), default=None,
               help="Samples every pixel takes before its noise may stop it.")
 @click.option("--time", "time_limit", type=FiniteFloat(0, min_open=True), default=None,
-              help="Stop after S seconds; replaces the scene's limits.")
+              help="Stop after S seconds; replaces the scene's limits (not with --tiles).")
 @click.option("--noise-threshold", type=FiniteFloat(0, min_open=True), default=None,
               help="Stop a pixel once its noise is below this (V-Ray's threshold scale); replaces the scene's "
                    "limits.")
@@ -760,8 +851,15 @@ Sampling: with none of --spp, --time and --noise-threshold the scene
               help="Render only these pixels (default: SettingsOutput's region, else the whole image).")
 @click.option("--camera", default=None, help="RenderView name (as V-Ray's -camera).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Random seed: the same seed, the same image.")
+@click.option("--tiles", type=click.IntRange(1), default=None, metavar="N",
+              help="Cut the image into N tiles, each a task on the executor (see below); the same image bit for "
+                   "bit.")
+@click.option("--frames", default=None, metavar="RANGE",
+              help="Render the animation frames A-B (or A, or A-B:STEP), each a task at its own time (see below).")
+@scheduler_option
 @click.option("-j", "--jobs", type=click.IntRange(1), default=None,
-              help="Worker processes (default: one per core); the image is the same for any number.")
+              help="Worker processes (default: one per core); with --tiles or --frames the local pool's size (not "
+                   "used on a Dask --scheduler). The image is the same for any number.")
 @click.option("-q", "--quiet", is_flag=True, help="Print only the summary line: no progress, no warnings.")
 @click.option("--half", is_flag=True, help="EXR as 16-bit half floats (default: 32-bit float).")
 @click.option("--timestamp", is_flag=True,
@@ -771,34 +869,103 @@ Sampling: with none of --spp, --time and --noise-threshold the scene
 @handle_errors
 def render(scene: str, output: tuple[str, ...], spp: int | None, min_spp: int | None, time_limit: float | None,
            noise_threshold: float | None, rt_engine: bool, width: int | None, height: int | None,
-           region: tuple[int, int, int, int] | None, camera: str | None, seed: int, jobs: int | None, quiet: bool,
-           half: bool, timestamp: bool, output_format: str) -> None:
+           region: tuple[int, int, int, int] | None, camera: str | None, seed: int, tiles: int | None,
+           frames: str | None, scheduler: str | None, jobs: int | None, quiet: bool, half: bool, timestamp: bool,
+           output_format: str) -> None:
     """Render SCENE with the NumPy + embreex reference path tracer (for validation, not beauty).
 
     Prints the warnings (what was approximated or left out) on stderr and a summary line on
-    stdout (with --output-format json: the summary and warnings as JSON).
+    stdout (with --output-format json: the summary and warnings as JSON; with --frames one line,
+    or one JSON summary, per frame).
     """
     from .progress import terminal_bar
     from .render import default_jobs, render_file, tune_malloc, write_outputs
     tune_malloc()      # this is our own process: keep freed heap memory for reuse (~10% faster)
     as_json = output_format == "json"
     bar = terminal_bar("render", quiet=quiet or as_json)   # None off a terminal: no carriage returns in logs
-    try:
-        result = render_file(scene, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, width=width,
-                             height=height, region=tuple(region) if region else None, camera=camera, seed=seed,
-                             progress=bar, min_spp=min_spp, rt_engine=rt_engine,
-                             jobs=jobs if jobs is not None else default_jobs())
-    finally:
-        if bar is not None:
-            bar.close()
-    write_outputs(result, list(output), half=half, timestamp=timestamp)
-    if as_json:
-        click.echo(dumps_json({"scene": scene, **result.summary.to_dict()}))
+    options = dict(spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, width=width, height=height,
+                   region=tuple(region) if region else None, camera=camera, seed=seed, min_spp=min_spp,
+                   rt_engine=rt_engine)
+
+    def report(result: Any) -> None:
+        write_outputs(result, list(output), half=half, timestamp=timestamp)
+        if as_json:
+            click.echo(dumps_json({"scene": scene, **result.summary.to_dict()}))
+            return
+        if not quiet:
+            for warning in result.warnings:
+                click.echo(f"warning: {warning.message}", err=True)
+        click.echo(result.summary.line())
+
+    if tiles is None and frames is None:
+        if scheduler is not None:
+            raise click.UsageError("--scheduler applies to --tiles and --frames renders only")
+        try:
+            result = render_file(scene, progress=bar, jobs=jobs if jobs is not None else default_jobs(), **options)
+        finally:
+            if bar is not None:
+                bar.close()
+        report(result)
         return
-    if not quiet:
-        for warning in result.warnings:
-            click.echo(f"warning: {warning.message}", err=True)
-    click.echo(result.summary.line())
+    from .render.distributed import TileFailed, parse_frames, render_frames, render_tiles
+    if tiles is not None and frames is not None:
+        raise click.UsageError("--tiles and --frames exclude each other (each frame is already one task)")
+    try:
+        frame_list = parse_frames(frames) if frames is not None else []
+    except ValueError as err:
+        raise click.BadParameter(str(err), param_hint="'--frames'") from None
+    unit = "tiles" if tiles is not None else "frames"
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar(unit, done / total, f"{done}/{total} {unit}")
+
+    with open_executor(scheduler, jobs, quiet=quiet or as_json) as ex:
+        if jobs is not None and ex.kind == "dask" and not (quiet or as_json):
+            click.echo("vrtool: -j/--jobs does not apply on a Dask cluster: its workers run the tasks", err=True)
+        if tiles is not None:
+            try:
+                if bar is not None:
+                    bar("compiling", 0.0)
+                result = render_tiles(scene, ex, tiles, on_progress=progress, **options)   # type: ignore[arg-type]
+            except TileFailed as err:
+                if bar is not None:
+                    bar.close()
+                _fail_input(f"vrtool: {err}; nothing was written")
+            finally:
+                if bar is not None:
+                    bar.close()
+            report(result)
+            return
+        rows: list[dict[str, Any]] = []
+        failed = 0
+        shown: set[str] = set()
+        try:
+            for fr in render_frames(scene, ex, frame_list, list(output), half=half, timestamp=timestamp,
+                                    on_progress=progress, **options):   # type: ignore[arg-type]
+                if bar is not None:
+                    bar.close()         # a line of its own under the bar
+                failed += not fr.ok
+                if as_json:
+                    rows.append({"scene": scene, **fr.summary.to_dict()} if fr.ok and fr.summary is not None else
+                                {"scene": scene, "frame": float(fr.frame), "outputs": fr.outputs, "error": fr.error})
+                    continue
+                if not fr.ok:
+                    click.echo(f"vrtool: frame {fr.frame} failed: {fr.error}", err=True)
+                    continue
+                if not quiet and fr.summary is not None:
+                    for warning in fr.summary.warnings:
+                        if warning.message not in shown:      # once, not once per frame
+                            shown.add(warning.message)
+                            click.echo(f"warning: {warning.message}", err=True)
+                click.echo(fr.summary.line() if fr.summary is not None else f"frame {fr.frame}")
+        finally:
+            if bar is not None:
+                bar.close()
+    if as_json:
+        click.echo(dumps_json(rows))
+    if failed:
+        _fail_input(f"vrtool: {failed} of {len(frame_list)} frames failed")
 
 
 @main.command(short_help="Compare two renders: error metrics, a heatmap, a pass/fail gate.")
@@ -938,6 +1105,19 @@ def assets_remap(scene: str, maps: tuple[str, ...], output: str | None, in_place
         sys.exit(EXIT_FINDINGS)
 
 
+def _lint_in_workers(files: list[str], jobs: int | None, scheduler: str | None) -> bool:
+    """Whether ``vrtool lint`` checks ``files`` on an executor rather than in this process: never
+    for one file or ``--jobs 1``; always when --jobs N, --scheduler or $VRTOOL_SCHEDULER asks;
+    else when the input is big enough to repay starting the workers (lint.run.worth_a_pool)."""
+    from .executor import ENV_VAR
+    from .lint.run import worth_a_pool
+    if len(files) < 2 or jobs == 1:
+        return False
+    if jobs is not None or scheduler is not None or os.environ.get(ENV_VAR, "").strip():
+        return True
+    return worth_a_pool(files)
+
+
 def _codes(values: tuple[str, ...]) -> list[str]:
     return [c.strip() for v in values for c in v.split(",") if c.strip()]
 
@@ -961,17 +1141,26 @@ def _codes(values: tuple[str, ...]) -> list[str]:
 @click.option("--exit-zero", is_flag=True, help="Exit 0 even when there are findings.")
 @click.option("--fail-on", type=click.Choice(["info", "warning", "error"]), default="error", show_default=True,
               help="Lowest severity that makes the exit code 1.")
-@click.option("-q", "--quiet", is_flag=True, help="Print only the findings: no summary line.")
+@click.option("-q", "--quiet", is_flag=True, help="Print only the findings: no summary line, no progress.")
+@click.option("-j", "--jobs", type=click.IntRange(1), default=None,
+              help="Lint the files on this many local worker processes (1: in this process). Default: in this "
+                   "process for one file or small inputs (below 16 MB in all), else all cores (or "
+                   "$VRTOOL_SCHEDULER's cluster when it is set and there are several files). --fix and --diff "
+                   "always run in this process (fixes of files sharing includes are one transaction).")
+@scheduler_option
 @handle_errors
 def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...], extend_select: tuple[str, ...],
          config_file: str | None, standalone: bool, fix: bool, unsafe_fixes: bool, diff: bool, output_format: str,
-         statistics: bool, list_rules: bool, markdown: bool, exit_zero: bool, fail_on: str, quiet: bool) -> None:
+         statistics: bool, list_rules: bool, markdown: bool, exit_zero: bool, fail_on: str, quiet: bool,
+         jobs: int | None, scheduler: str | None) -> None:
     """Lint .vrscene files or folders (default: the current folder).
 
     Each file is linted with the nearest configuration upward from it (--config: one for all).
     Folders are expanded without what the configurations' exclude patterns and .gitignore files
-    skip; a file named here is always linted. Exit codes: 0 clean, 1 findings, 2 usage errors or
-    unreadable input.
+    skip; a file named here is always linted. When checking, each file can be a task on local
+    worker processes (--jobs) or a Dask cluster (--scheduler): the report is the same as in this
+    process. Exit codes: 0 clean, 1 findings, 2 usage errors or unreadable input (or a file whose
+    worker process died).
     """
     from pathlib import Path
     from .lint import config as lint_config
@@ -990,14 +1179,31 @@ def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...
         return
     if unsafe_fixes and not (fix or diff):
         raise click.UsageError("--unsafe-fixes goes with --fix or --diff")
+    from contextlib import ExitStack
+    from .progress import terminal_bar
+    bar = terminal_bar("lint", quiet=quiet or output_format != "text")
     try:
-        configs = lint_config.ConfigResolver(
-            lint_config.load_file(Path(config_file)) if config_file else None,
-            select=_codes(select), ignore=_codes(ignore), extend_select=_codes(extend_select))
-        run = lint_paths(paths or (".",), configs, fix=fix, unsafe_fixes=unsafe_fixes, diff=diff,
-                         standalone=standalone)
+        with ExitStack() as stack:
+            def where(files: list[str]) -> Any:
+                """The executor for these files, or None: this process (see _lint_in_workers)."""
+                if not _lint_in_workers(files, jobs, scheduler):
+                    return None
+                return stack.enter_context(open_executor(scheduler, jobs, quiet=quiet))
+
+            def progress(done: int, total: int) -> None:
+                if bar is not None and total > 1:       # a bar for a tree, not for one file
+                    bar(f"{done}/{total}", done / total)
+
+            configs = lint_config.ConfigResolver(
+                lint_config.load_file(Path(config_file)) if config_file else None,
+                select=_codes(select), ignore=_codes(ignore), extend_select=_codes(extend_select))
+            run = lint_paths(paths or (".",), configs, fix=fix, unsafe_fixes=unsafe_fixes, diff=diff,
+                             standalone=standalone, executor=where, on_progress=progress)
     except lint_config.ConfigError as err:
         _fail_input(f"vrtool: {err}")
+    finally:
+        if bar is not None:
+            bar.close()
     if not run.inputs:
         click.echo("vrtool: no .vrscene files to lint", err=True)
         return

@@ -86,6 +86,13 @@ class LintConfig:
     _selected: list[Rule] = field(default_factory=list, repr=False, compare=False)
     _excludes: "Patterns | None" = field(default=None, repr=False, compare=False)
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled (sent to a worker process) without its caches: the engine tells rules apart by
+        identity, so the copy selects the registry's own rule objects again where it is used."""
+        state = dict(self.__dict__)
+        state.update(_cache_key=(), _selected=[], _excludes=None)
+        return state
+
     def excludes(self) -> "Patterns":
         """The ``exclude`` and ``extend-exclude`` patterns, relative to :attr:`root`."""
         lines = [*(DEFAULT_EXCLUDE if self.exclude is None else self.exclude), *self.extend_exclude]

@@ -17,10 +17,12 @@ UNUSED_SUPPRESSION = "VR901"
 
 @dataclass
 class LintResult:
-    """One linted file: its scene (for fixes), the diagnostics kept, and the suppressions seen."""
+    """One linted file: its scene (for fixes), the diagnostics kept, and the suppressions seen.
+    ``scene`` is None when the file was linted in a worker process (the scene stayed there; see
+    :func:`vrtools.lint.run.lint_paths`)."""
 
     path: str
-    scene: Scene
+    scene: Scene | None
     diagnostics: list[Diagnostic]
     suppressions: dict[str, list[Suppression]] = field(default_factory=dict)
 

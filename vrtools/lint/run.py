@@ -15,11 +15,12 @@ does); folders are expanded without what the configurations' ``exclude`` pattern
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Union
+from typing import Any, Callable, Iterable, Iterator, Mapping, Protocol, Union
 
 from ..diagnostics import Diagnostic, Severity, SourceLoc
 from ..parse.errors import VrsceneError
@@ -33,6 +34,8 @@ EXIT_OK, EXIT_FINDINGS, EXIT_INPUT = 0, 1, 2
 _RANK = {Severity.INFO: 0, Severity.WARNING: 1, Severity.ERROR: 2}
 
 PathArg = Union[str, "os.PathLike[str]"]
+Ends = Mapping[str, Mapping[tuple[int, int], SourceLoc]]
+"""path -> (line, column) where a finding starts -> where it ends (see :meth:`Findings.end`)."""
 
 
 @dataclass(frozen=True)
@@ -111,13 +114,21 @@ class Findings(list):
     ``report.as_json(run.diagnostics)`` gives what ``vrtool lint --output-format json`` prints."""
 
     def __init__(self, diagnostics: Iterable[Diagnostic] = (), unreadable: Iterable[Unreadable] = (),
-                 documents: Iterable[Document] = ()) -> None:
+                 documents: Iterable[Document] = (), ends: Iterable[Ends] = ()) -> None:
+        """``documents``: the syntax trees the ends are read from; ``ends``: ends already read
+        (by worker processes, see :class:`FileLint`), each path's first known end kept."""
         super().__init__(diagnostics)
         self.unreadable: list[Unreadable] = list(unreadable)
         self._documents: dict[str, Document] = {}
         for doc in documents:
             if doc.path:
                 self._documents.setdefault(doc.path, doc)
+        self._known: dict[str, dict[tuple[int, int], SourceLoc]] = {}
+        for found in ends:
+            for path, spans in found.items():
+                mine = self._known.setdefault(path, {})
+                for start, end in spans.items():
+                    mine.setdefault(start, end)
         self._ends: dict[str, dict[tuple[int, int], SourceLoc]] = {}
 
     def end(self, d: Diagnostic) -> SourceLoc | None:
@@ -128,6 +139,9 @@ class Findings(list):
         loc = d.loc
         if loc is None or loc.path is None:
             return None
+        known = self._known.get(loc.path)
+        if known is not None and (loc.line, loc.col) in known:
+            return known[(loc.line, loc.col)]
         doc = self._documents.get(loc.path)
         if doc is None:
             return None
@@ -349,9 +363,140 @@ def _walk(top: Path, resolver: ConfigResolver, follow_symlinks: bool = False,
     return [str(f) for f in sorted(found)]
 
 
+#: Below this many bytes of input in all, ``vrtool lint`` lints in its own process by default:
+#: starting worker processes (and importing the linter in each) costs more than they save.
+#: Measured on 2 cores: linting costs about 0.1 s of CPU per MB of scene text (the corpus, 6 MB in
+#: 28 files, lints in ~0.5 s), a pool takes ~1 s to return its first result, so two workers break
+#: even at ~20 MB, four at ~13 MB, eight at ~11 MB.
+POOL_MIN_BYTES = 16 << 20
+
+
+def worth_a_pool(files: Iterable[PathArg], min_bytes: int = POOL_MIN_BYTES) -> bool:
+    """Whether linting ``files`` on worker processes is likely faster than in this process: more
+    than one file, together at least ``min_bytes`` (linting costs about in proportion to the text
+    read; a pool costs a fixed fraction of a second to start)."""
+    total, count = 0, 0
+    for f in files:
+        count += 1
+        try:
+            total += os.path.getsize(f)
+        except OSError:
+            pass
+    return count > 1 and total >= min_bytes
+
+
+class TaskRunner(Protocol):
+    """What :func:`lint_paths` needs of an executor (:class:`vrtools.executor.Executor` has it)."""
+
+    def map_tasks(self, fn: Callable[[Any], Any], items: Iterable[Any], *, retries: int = 1,
+                  on_progress: Callable[[int, int], None] | None = None) -> Iterator[Any]: ...
+
+
+@dataclass(frozen=True)
+class LintJob:
+    """One file to lint in a worker process, with its configuration."""
+
+    path: str
+    config: LintConfig
+
+
+@dataclass(frozen=True)
+class FileLint:
+    """One linted file as :func:`lint_paths` assembles a run from it: its result, the real paths
+    of the files it includes (they are reported as part of it) and where its findings end. Made
+    in a worker process (:func:`lint_task`) it is small and picklable: the result has no scene
+    (``scene`` None) and each fix is only described (applying it raises); made here it keeps its
+    scene and reads the ends from it when a report asks. ``error``: the file could not be read."""
+
+    path: str
+    result: LintResult | None
+    included: frozenset[str] = frozenset()
+    ends: Ends = field(default_factory=dict)
+    error: VrsceneError | None = None
+
+
+def lint_task(job: LintJob) -> FileLint:
+    """The task of a parallel lint run (module level: workers import it by name): lint one file
+    and return what the run needs of it, without its scene."""
+    try:
+        result = lint_file(job.path, job.config)
+    except VrsceneError as err:
+        return FileLint(job.path, None, error=err)
+    scene = result.scene
+    assert scene is not None
+    starts: dict[str, set[tuple[int, int]]] = {}
+    for d in result.diagnostics:
+        if d.loc is not None and d.loc.path is not None:
+            starts.setdefault(d.loc.path, set()).add((d.loc.line, d.loc.col))
+    ends: dict[str, dict[tuple[int, int], SourceLoc]] = {}
+    for doc in scene.documents:
+        if doc.path in starts and doc.path not in ends:
+            spans = _token_ends(doc)
+            ends[doc.path] = {k: spans[k] for k in starts[doc.path] if k in spans}
+    light = LintResult(result.path, None, [_described(d) for d in result.diagnostics], result.suppressions)
+    return FileLint(result.path, light, _included(result), ends)
+
+
+def _fix_elsewhere() -> None:
+    raise RuntimeError("this fix was found in a worker process, where its scene stayed: lint without an executor "
+                       "to apply fixes")
+
+
+def _described(d: Diagnostic) -> Diagnostic:
+    """``d`` with its fix reduced to what reports need (description, safety, parameter), so that
+    it pickles without the scene the fix would edit."""
+    fix = d.fix
+    if fix is None:
+        return d
+    small = dataclasses.replace(fix, apply=_fix_elsewhere, plugin=None, value=None) if isinstance(fix, Fix) else None
+    return dataclasses.replace(d, fix=small)
+
+
+def _included(result: LintResult) -> frozenset[str]:
+    """The real paths of the files ``result``'s root file includes."""
+    docs = result.scene.documents[1:] if result.scene is not None else []
+    return frozenset(os.path.realpath(d.path) for d in docs if d.path)
+
+
+def _lint_here(inputs: list[str], configs: dict[str, LintConfig],
+               on_progress: Callable[[int, int], None] | None) -> list[FileLint]:
+    """Every input linted in this process, one after the other."""
+    out: list[FileLint] = []
+    for n, f in enumerate(inputs, 1):
+        try:
+            result = lint_file(f, configs[f])
+            out.append(FileLint(f, result, _included(result)))
+        except VrsceneError as err:
+            out.append(FileLint(f, None, error=err))
+        if on_progress is not None:
+            on_progress(n, len(inputs))
+    return out
+
+
+def _lint_on(executor: TaskRunner, inputs: list[str], configs: dict[str, LintConfig],
+             on_progress: Callable[[int, int], None] | None) -> list[FileLint]:
+    """Every input a task on ``executor``, in input order; a task that failed (its worker
+    process died on every attempt, or a bug) makes its file a failure, as an unreadable one."""
+    out: list[FileLint] = []
+    jobs = [LintJob(f, configs[f]) for f in inputs]
+    for r in executor.map_tasks(lint_task, jobs, on_progress=on_progress):
+        if r.error is None:
+            out.append(r.value)
+            continue
+        path = r.item.path
+        if getattr(r.error, "worker_lost", False):
+            message = f"not linted: {r.error.message}"
+        else:
+            message = f"internal error while linting it: {r.error} (please report it)"
+        out.append(FileLint(path, None, error=VrsceneError(message, path)))
+    return out
+
+
 def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | ConfigResolver | None = None, *,
                fix: bool = False, unsafe_fixes: bool = False, diff: bool = False, standalone: bool = False,
-               follow_symlinks: bool = False) -> LintRun:
+               follow_symlinks: bool = False,
+               executor: TaskRunner | Callable[[list[str]], TaskRunner | None] | None = None,
+               on_progress: Callable[[int, int], None] | None = None) -> LintRun:
     """Lint files and folders as ``vrtool lint`` does; see the module docstring.
 
     ``config`` defaults to ``LintConfig()`` (every rule; no configuration file is looked for, as in
@@ -367,6 +512,15 @@ def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | ConfigRe
     links to files outside the folder are not linted unless ``follow_symlinks``
     (:attr:`LintRun.skipped` lists them; see :func:`scene_files`).
 
+    ``executor`` (a :mod:`vrtools.executor` executor, or a function choosing one from the files
+    the paths expanded to, None for this process; see :func:`worth_a_pool`) lints each file as a
+    task of its own there, when checking only. The run is the same as in this process (findings,
+    their order and ends, unreadable inputs), except that its results have no scene
+    (``LintResult.scene`` is None) and their fixes cannot be applied; a file whose worker
+    process died on every attempt is in :attr:`LintRun.unreadable`.
+    With ``fix`` or ``diff`` the files are linted here, whatever ``executor`` says: fixes of files
+    that share includes are one transaction. ``on_progress(done, total)`` follows the files.
+
     Raises ``ValueError`` for ``unsafe_fixes`` without ``fix`` or ``diff``, and
     :class:`~vrtools.parse.errors.VrsceneError` when fixed files cannot be written. An input that
     cannot be read does not raise: it is in :attr:`LintRun.unreadable`.
@@ -381,18 +535,20 @@ def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | ConfigRe
     inputs = scene_files([paths] if isinstance(paths, (str, os.PathLike)) else paths, resolver,
                          follow_symlinks=follow_symlinks, skipped=skipped)
     configs = {f: resolver.for_file(f) for f in inputs}     # every configuration read before any lint
-    results: list[LintResult] = []
-    unreadable: list[Unreadable] = []
-    for f in inputs:
-        try:
-            results.append(lint_file(f, configs[f]))
-        except VrsceneError as err:
-            unreadable.append(Unreadable(f, err))
+    chosen = None
+    if executor is not None and not (fix or diff) and inputs:
+        chosen = executor if hasattr(executor, "map_tasks") else executor(inputs)    # type: ignore[operator]
+    if chosen is not None:
+        linted = _lint_on(chosen, inputs, configs, on_progress)
+    else:
+        linted = _lint_here(inputs, configs, on_progress)
+    unreadable = [Unreadable(f.path, f.error) for f in linted if f.error is not None]
+    read = [f for f in linted if f.result is not None]
     # a file included by another linted file is reported as part of that file
-    included = {os.path.realpath(d.path) for r in results for d in r.scene.documents[1:] if d.path}
-    if len(results) > 1:
-        results = [r for r in results if os.path.realpath(r.path) not in included]
-    files = [FileRun(r.path, r) for r in results]
+    included = {p for f in read for p in f.included}
+    if len(read) > 1:
+        read = [f for f in read if os.path.realpath(f.path) not in included]
+    files = [FileRun(f.path, f.result) for f in read if f.result is not None]
     if fix or diff:
         seen: dict[str, str] = {}   # real path -> its new text, of the files fixed (or diffed) so far
         for file_run in files:
@@ -400,7 +556,8 @@ def lint_paths(paths: PathArg | Iterable[PathArg], config: LintConfig | ConfigRe
     used = list({id(c): c for c in configs.values()}.values())
     main = resolver.default() if resolver.explicit is not None or not used else used[0]
     findings = Findings(_unique(f.result for f in files), unreadable,
-                        (d for f in files for d in f.result.scene.documents))
+                        (d for f in files if f.result.scene is not None for d in f.result.scene.documents),
+                        (f.ends for f in read))
     return LintRun(inputs, files, findings, unreadable, main, diff, used or [main], skipped)
 
 

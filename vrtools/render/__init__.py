@@ -11,16 +11,18 @@ The render loop works in rounds of passes whose ends are fixed by the sampling s
 a runner: this process (``jobs=1``) or worker processes on every core (parallel.py). A sample's
 random numbers depend on (seed, pixel, pass, dimension) only (sequence.py) and each pixel's sums
 are added in pass order, so the image depends on the seed only: not on ``jobs``, timing, or how the
-image is cut into tiles (:func:`render_tile` renders one tile alone, bit for bit as in the whole).
+image is cut into tiles (:func:`render_tile` renders one tile alone, bit for bit as in the whole;
+:func:`merge_tiles` puts them together; :mod:`vrtools.render.distributed` runs tiles and animation
+frames on vrtools' executor). Animated values are read at one scene time (``time``, a frame number).
 """
 
 from __future__ import annotations
 
 import os
 import sys
-import time
 from dataclasses import dataclass, field
-from typing import Callable, Iterator
+from time import perf_counter
+from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -65,14 +67,20 @@ class RenderSummary:
     pixel_filter: str = "1-pixel box"
     scene: str = ""             # the scene file rendered (render_file), for the EXR's metadata
     jobs: int = 1               # processes that traced (the image does not depend on it)
+    frame: float | None = None  # the scene time animated values were read at (None: their first keys)
+    tiles: int = 0              # tiles the image was cut into (vrtools.render.distributed; 0: not tiled)
+    executor: str = ""          # where the tiles or frames ran (Executor.describe), when not in this call
 
     def line(self) -> str:
         spp = f"{self.spp} spp" if self.mean_spp >= self.spp - 1e-9 else f"{self.mean_spp:.1f}/{self.spp} spp"
         out = f" -> {', '.join(self.outputs)}" if self.outputs else ""
         why = f"{self.stopped_by}: {self.stop_setting}" if self.stop_setting else self.stopped_by
-        return (f"render: {self.width}x{self.height}, {spp}, {self.time_s:.2f} s, {self.mrays_per_s:.2f} Mrays/s, "
+        frame = f"frame {self.frame:g}, " if self.frame is not None else ""
+        where = self.executor or f"{self.jobs} processes"
+        tiles = f", {self.tiles} tiles {'' if where.startswith('in ') else 'on '}{where}" if self.tiles else ""
+        return (f"render: {frame}{self.width}x{self.height}, {spp}, {self.time_s:.2f} s, {self.mrays_per_s:.2f} Mrays/s, "
                 f"{self.nonfinite} NaN/Inf, {len(self.warnings)} warning{'s' if len(self.warnings) != 1 else ''}"
-                f" (stopped by {why}){out}")
+                f" (stopped by {why}){tiles}{out}")
 
     def to_dict(self) -> dict:
         """The summary as plain data (``vrtool render --output-format json``)."""
@@ -81,6 +89,12 @@ class RenderSummary:
                                            "seed", "pixel_filter", "outputs", "scene", "jobs")}
         d["region"] = list(self.region) if self.region is not None else None
         d["mean"] = list(self.mean)
+        if self.frame is not None:      # these three only when set: a plain render's JSON stays as it was
+            d["frame"] = self.frame
+        if self.tiles:
+            d["tiles"] = self.tiles
+        if self.executor:
+            d["executor"] = self.executor
         d["warnings"] = [{"code": x.code, "name": x.name, "message": x.message, "pointer": x.pointer,
                           "line": x.loc.line if x.loc is not None else None} for x in self.warnings]
         return d
@@ -189,7 +203,9 @@ def render_compiled(cs: CompiledScene, *, spp: int | None = None, time_limit: fl
                        progress=progress, max_depth=max_depth, min_spp=min_spp, jobs=jobs, ld=low_discrepancy)
 
 
-def _region(cs: CompiledScene, region: tuple[int, int, int, int] | None) -> tuple[int, int, int, int]:
+def render_region(cs: CompiledScene, region: tuple[int, int, int, int] | None = None) -> tuple[int, int, int, int]:
+    """The pixels a render traces, (x0, y0, x1, y1): ``region`` (default: SettingsOutput's, else the
+    whole image) clipped to the image; ValueError when nothing is left."""
     w, h = cs.width, cs.height
     region = region if region is not None else cs.region
     x0, y0, x1, y1 = region if region is not None else (0, 0, w, h)
@@ -214,6 +230,8 @@ class TileResult:
     paths: int
     rays: int
     nonfinite: int
+    layers_nonfinite: dict[str, int] = field(default_factory=dict)
+    """Of ``nonfinite``, the values of each layer (beauty, variance, an AOV) zeroed at the end."""
 
 
 def _sample(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], seed: int, runner: object,
@@ -246,7 +264,7 @@ def _sample(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], se
         stats.paths += st.paths
         stats.nonfinite += st.nonfinite
         passes = end
-        elapsed = time.perf_counter() - t_start
+        elapsed = perf_counter() - t_start
         if threshold is not None and passes >= check_at:
             active = active[film.noise(active) >= threshold]
             if not active.size:
@@ -275,11 +293,11 @@ def render_tile(cs: CompiledScene, tile: tuple[int, int, int, int], seed: int = 
     bit for bit those of the whole image's render at the same seed (unless a time limit stops it),
     so tiles can be rendered anywhere (``vrtools.executor``) and put together."""
     smp = resolve_sampling(cs, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, min_spp=min_spp)
-    x0, y0, x1, y1 = box = _region(cs, tile)
+    x0, y0, x1, y1 = box = render_region(cs, tile)
     with quiet_numpy():
         runner = _runner(cs, smp, (x1 - x0) * (y1 - y0), jobs, seed, max_depth, True)
         try:
-            film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, None, time.perf_counter())
+            film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, None, perf_counter())
         finally:
             runner.close()   # type: ignore[attr-defined]
         th, tw = y1 - y0, x1 - x0
@@ -287,26 +305,94 @@ def render_tile(cs: CompiledScene, tile: tuple[int, int, int, int], seed: int = 
         img = film.mean() * scale
         var = film.variance() * scale * scale
         aovs = finish_aovs(aov_sum, film.n, tw, th, scale)
-        bad = sum(zero_nonfinite({"beauty": img, "variance": var, **aovs}, allow_inf={"depth": aovs["alpha"] >= 0})
-                  .values())
+        bad = zero_nonfinite({"beauty": img, "variance": var, **aovs}, allow_inf={"depth": aovs["alpha"] >= 0})
     return TileResult((x0, y0, x1, y1), img, var, film.n.reshape(th, tw), aovs, passes, stopped, stats.paths,
-                      runner.rays, stats.nonfinite + bad)   # type: ignore[attr-defined]
+                      runner.rays, stats.nonfinite + sum(bad.values()), bad)   # type: ignore[attr-defined]
+
+
+def _clamped_warning(counts: dict[str, int]) -> Diagnostic:
+    """The VRR07 warning of the values of the image's layers that were not finite and were zeroed."""
+    return Diagnostic(CLAMPED.code, CLAMPED.name, CLAMPED.severity, "image: " + ", ".join(
+        f"{n} value(s) of {k}" for k, n in counts.items()) + " were not finite (overflow of a very bright "
+        "source?); set to 0", None, None)
+
+
+def _summary(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], img: np.ndarray, *, passes: int,
+             stopped: str, mean_spp: float, rays: int, nonfinite: int, elapsed: float, seed: int,
+             jobs: int) -> RenderSummary:
+    """The summary of a render of ``box`` whose image (non-finite values already zeroed) is ``img``."""
+    w, h = cs.width, cs.height
+    x0, y0, x1, y1 = box
+    key = {"spp": "max_spp", "noise": "noise_threshold", "time": "time_limit"}[stopped]
+    return RenderSummary(
+        width=w, height=h, spp=passes, mean_spp=mean_spp,
+        time_s=elapsed, compile_s=0.0, rays=rays, mrays_per_s=rays / max(elapsed, 1e-9) / 1e6,
+        nonfinite=nonfinite, stopped_by=stopped, warnings=list(cs.warnings.diagnostics),
+        mean=tuple(float(x) for x in img[y0:y1, x0:x1].reshape(-1, 3).mean(axis=0)),  # type: ignore[arg-type]
+        stop_setting=smp.source(key), sampling=smp.describe(), seed=seed,
+        region=box if box != (0, 0, w, h) else None,
+        pixel_filter=cs.pixel_filter.name if cs.pixel_filter is not None else "1-pixel box",
+        jobs=jobs, frame=cs.time)
+
+
+def merge_tiles(cs: CompiledScene, tiles: Sequence[TileResult], *, sampling: Sampling, seed: int = 0,
+                region: tuple[int, int, int, int] | None = None, time_s: float = 0.0, jobs: int = 1) -> RenderResult:
+    """The tiles of one render put together (:func:`render_tile` of ``cs``, all at ``seed`` and with the
+    stop conditions ``sampling``, as :func:`resolve_sampling` gives them): the :class:`RenderResult`
+    that :func:`render_compiled` returns for ``region``, bit for bit in its image, variance, spp map
+    and AOVs. Its summary adds up the tiles' rays and non-finite values; its passes are the most any
+    tile took, and it stopped by noise only when every tile did. ``time_s`` is the wall time to
+    report and ``jobs`` the processes that traced. ValueError unless the tiles cover the region
+    exactly once."""
+    w, h = cs.width, cs.height
+    x0, y0, x1, y1 = box = render_region(cs, region)
+    cover = np.zeros((h, w), np.int32)
+    for t in tiles:
+        tx0, ty0, tx1, ty1 = t.tile
+        cover[ty0:ty1, tx0:tx1] += 1
+    inside = np.zeros((h, w), bool)
+    inside[y0:y1, x0:x1] = True
+    if not tiles or (cover[inside] != 1).any() or (cover[~inside] != 0).any():
+        raise ValueError(f"the {len(tiles)} tiles do not cover the region {box} exactly once")
+    img, variance = np.zeros((h, w, 3)), np.zeros((h, w, 3))
+    n_map = np.zeros((h, w), np.int64)
+    aovs = {k: np.full((h, w, a.shape[2]), np.inf if k == "depth" else 0.0) for k, a in tiles[0].aovs.items()}
+    order = ["beauty", "variance", *aovs]
+    counts = dict.fromkeys(order, 0)
+    for t in tiles:
+        tx0, ty0, tx1, ty1 = t.tile
+        img[ty0:ty1, tx0:tx1] = t.image
+        variance[ty0:ty1, tx0:tx1] = t.variance
+        n_map[ty0:ty1, tx0:tx1] = t.spp
+        for k, a in t.aovs.items():
+            aovs[k][ty0:ty1, tx0:tx1] = a
+        for k, n in t.layers_nonfinite.items():
+            counts[k] = counts.get(k, 0) + n
+    counts = {k: n for k, n in counts.items() if n}
+    stops = {t.stopped_by for t in tiles}
+    stopped = "noise" if stops == {"noise"} else "time" if "time" in stops else "spp"
+    summary = _summary(cs, sampling, box, img, passes=max(t.passes for t in tiles), stopped=stopped,
+                       mean_spp=float(n_map[y0:y1, x0:x1].mean()), rays=sum(t.rays for t in tiles),
+                       nonfinite=sum(t.nonfinite for t in tiles), elapsed=time_s, seed=seed, jobs=jobs)
+    if counts:
+        summary.warnings.append(_clamped_warning(counts))
+    return RenderResult(img, variance, n_map, summary, cs, aovs)
 
 
 def _render(cs: CompiledScene, *, spp: int | None, time_limit: float | None, noise_threshold: float | None,
             region: tuple[int, int, int, int] | None, seed: int, progress: RenderProgress | None, max_depth: int,
             min_spp: int | None, jobs: int, ld: bool) -> RenderResult:
-    t_start = time.perf_counter()
+    t_start = perf_counter()
     smp = resolve_sampling(cs, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, min_spp=min_spp)
     w, h = cs.width, cs.height
-    x0, y0, x1, y1 = box = _region(cs, region)
+    x0, y0, x1, y1 = box = render_region(cs, region)
     runner = _runner(cs, smp, (x1 - x0) * (y1 - y0), jobs, seed, max_depth, ld)
     try:
         film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, progress, t_start)
     finally:
         runner.close()   # type: ignore[attr-defined]
     rays = runner.rays   # type: ignore[attr-defined]
-    elapsed = time.perf_counter() - t_start
+    elapsed = perf_counter() - t_start
     th, tw = y1 - y0, x1 - x0
     scale_full = cs.exposure * cs.camera.pixel_weight()[..., None]   # physical exposure, vignetting
     scale = scale_full[y0:y1, x0:x1]
@@ -322,24 +408,13 @@ def _render(cs: CompiledScene, *, spp: int | None, time_limit: float | None, noi
         full = np.full((h, w, a.shape[2]), np.inf if key == "depth" else 0.0)
         full[y0:y1, x0:x1] = a
         aovs[key] = full
-    key = {"spp": "max_spp", "noise": "noise_threshold", "time": "time_limit"}[stopped]
-    summary = RenderSummary(
-        width=w, height=h, spp=passes, mean_spp=float(film.n.mean()),
-        time_s=elapsed, compile_s=0.0, rays=rays, mrays_per_s=rays / max(elapsed, 1e-9) / 1e6,
-        nonfinite=stats.nonfinite, stopped_by=stopped, warnings=list(cs.warnings.diagnostics),
-        mean=tuple(float(x) for x in img[y0:y1, x0:x1].reshape(-1, 3).mean(axis=0)),  # type: ignore[arg-type]
-        stop_setting=smp.source(key), sampling=smp.describe(), seed=seed,
-        region=box if box != (0, 0, w, h) else None,
-        pixel_filter=cs.pixel_filter.name if cs.pixel_filter is not None else "1-pixel box",
-        jobs=getattr(runner, "jobs", 1))
     counts = zero_nonfinite({"beauty": img, "variance": variance, **aovs},
                             allow_inf={"depth": aovs["alpha"] >= 0})      # depth: inf means nothing hit
+    summary = _summary(cs, smp, box, img, passes=passes, stopped=stopped, mean_spp=float(film.n.mean()), rays=rays,
+                       nonfinite=stats.nonfinite + sum(counts.values()), elapsed=elapsed, seed=seed,
+                       jobs=getattr(runner, "jobs", 1))
     if counts:
-        summary.nonfinite += sum(counts.values())
-        summary.warnings.append(Diagnostic(CLAMPED.code, CLAMPED.name, CLAMPED.severity, "image: " + ", ".join(
-            f"{n} value(s) of {k}" for k, n in counts.items()) + " were not finite (overflow of a very bright "
-            "source?); set to 0", None, None))
-        summary.mean = tuple(float(x) for x in img[y0:y1, x0:x1].reshape(-1, 3).mean(axis=0))  # type: ignore[assignment]
+        summary.warnings.append(_clamped_warning(counts))
     if progress is not None:
         progress("done", 1.0, f"{passes} spp, {summary.mrays_per_s:.2f} Mrays/s")
     return RenderResult(img, variance, n_map, summary, cs, aovs)
@@ -368,15 +443,17 @@ def render_scene(scene: Scene, *, spp: int | None = None, time_limit: float | No
                  noise_threshold: float | None = None, width: int | None = None, height: int | None = None,
                  region: tuple[int, int, int, int] | None = None, camera: str | None = None, seed: int = 0,
                  base_dir: str = ".", progress: RenderProgress | None = None, min_spp: int | None = None,
-                 rt_engine: bool = False, jobs: int = 1) -> RenderResult:
+                 rt_engine: bool = False, jobs: int = 1, time: float | None = None) -> RenderResult:
     """Compile ``scene`` (files it names resolve against ``base_dir``) and render it once; see
     :func:`render_compiled`. ``width`` alone keeps SettingsOutput's aspect ratio; ``rt_engine``
-    follows SettingsRTEngine's stop conditions instead of SettingsImageSampler's."""
-    t0 = time.perf_counter()
+    follows SettingsRTEngine's stop conditions instead of SettingsImageSampler's; ``time`` is the
+    frame animated values are read at (:func:`compile_scene`; None: their first keys)."""
+    t0 = perf_counter()
     if progress is not None:
         progress("compiling", 0.0, "")
-    cs = compile_scene(scene, camera=camera, width=width, height=height, base_dir=base_dir, rt_engine=rt_engine)
-    t_compile = time.perf_counter() - t0
+    cs = compile_scene(scene, camera=camera, width=width, height=height, base_dir=base_dir, rt_engine=rt_engine,
+                       time=time)
+    t_compile = perf_counter() - t0
     res = render_compiled(cs, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold,
                           region=region, seed=seed, progress=progress, min_spp=min_spp, jobs=jobs)
     res.summary.compile_s = t_compile
@@ -387,18 +464,19 @@ def render_file(path: str, *, spp: int | None = None, time_limit: float | None =
                 noise_threshold: float | None = None, width: int | None = None, height: int | None = None,
                 region: tuple[int, int, int, int] | None = None, camera: str | None = None, seed: int = 0,
                 progress: RenderProgress | None = None, min_spp: int | None = None,
-                rt_engine: bool = False, jobs: int = 1) -> RenderResult:
-    """Load the scene file ``path`` and :func:`render_scene` it, the files it names resolved
-    against its folder (what ``vrtool render`` does before writing the images)."""
+                rt_engine: bool = False, jobs: int = 1, time: float | None = None) -> RenderResult:
+    """Load the scene file ``path`` and :func:`render_scene` it (at the frame ``time``), the files it
+    names resolved against its folder (what ``vrtool render`` does before writing the images)."""
     from ..parse import load
     res = render_scene(load(path), spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, width=width,
                        height=height, region=region, camera=camera, seed=seed,
                        base_dir=os.path.dirname(os.path.abspath(path)), progress=progress, min_spp=min_spp,
-                       rt_engine=rt_engine, jobs=jobs)
+                       rt_engine=rt_engine, jobs=jobs, time=time)
     res.summary.scene = str(path)
     return res
 
 
 __all__ = ["DEFAULT_SPP", "EndlessRender", "RenderProgress", "RenderTooLarge", "RenderResult", "RenderSummary", "Sampling",
-           "TileResult", "color_map", "compile_scene", "default_jobs", "render_compiled", "render_file", "render_scene",
-           "render_tile", "resolve_sampling", "round_ends", "tune_malloc", "write_image", "write_outputs"]
+           "TileResult", "color_map", "compile_scene", "default_jobs", "merge_tiles", "render_compiled", "render_file",
+           "render_region", "render_scene", "render_tile", "resolve_sampling", "round_ends", "tune_malloc", "write_image",
+           "write_outputs"]

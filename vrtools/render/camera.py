@@ -396,10 +396,11 @@ class CameraSetup:
     exposure: np.ndarray        # (3,) film multiplier (exposure x white balance)
 
 
-def _active(scene: Any, kind: str) -> Any:
-    """The first plugin of a settings type that affects rendering (dont_affect_settings off)."""
+def _active(scene: Any, kind: str, time: float | None) -> Any:
+    """The first plugin of a settings type that affects rendering (dont_affect_settings off at
+    ``time``)."""
     for p in scene.of_type(kind):
-        if not PluginView(p).flag("dont_affect_settings", 0):
+        if not PluginView(p, time).flag("dont_affect_settings", 0):
             return p
     return None
 
@@ -447,7 +448,7 @@ def _view_fov(rv: PluginView | None, sc: PluginView | None, w: Warnings) -> floa
 
 
 def _dof(scene: Any, pc: PluginView | None, w: Warnings, proj: str, ortho: bool) -> Lens | None:
-    dof_p = _active(scene, "SettingsCameraDof")
+    dof_p = _active(scene, "SettingsCameraDof", w.time)
     dof = w.view(dof_p) if dof_p is not None else None
     dof_on = dof is not None and dof.flag("on", 0)
     pc_on = pc is not None and pc.flag("use_dof", 0)
@@ -464,7 +465,7 @@ def _dof(scene: Any, pc: PluginView | None, w: Warnings, proj: str, ortho: bool)
         if dof_on:
             w.add(INCOMPLETE_SCENE, dof_p, f"SettingsCameraDof {dof_p.name}: conflicts with CameraPhysical {name} "
                   "use_dof; using the physical camera's")
-        units = _active(scene, "SettingsUnitsInfo")
+        units = _active(scene, "SettingsUnitsInfo", w.time)
         ms = w.view(units).number("meters_scale", 1.0) if units is not None else 1.0
         fl = pc.number("focal_length", 40.0)
         fn = max(pc.number("f_number", 8.0), 1e-3)
@@ -514,7 +515,7 @@ def _exposure(scene: Any, pc: PluginView, w: Warnings) -> tuple[np.ndarray, floa
         k = ev_exposure(pc.number("exposure_value", 0.0))
     else:
         kind = pc.integer("type", 0)
-        units = _active(scene, "SettingsUnitsInfo")
+        units = _active(scene, "SettingsUnitsInfo", w.time)
         frame = w.view(units).number("seconds_scale", 1.0) if units is not None else 1.0
         if kind == 1:
             t = pc.number("shutter_angle", 180.0) / 360.0 * frame
@@ -566,7 +567,7 @@ def camera_from_scene(scene: Any, rv_plugin: Any, w: Warnings, *, width: int | N
     for p in scene.of_type("VRayStereoscopicSettings"):
         w.add(UNSUPPORTED_PLUGIN, p, f"VRayStereoscopicSettings {p.name}: stereo rendering is not supported; one "
               "centred view is rendered")
-    sc_p, pc_p = _active(scene, "SettingsCamera"), _active(scene, "CameraPhysical")
+    sc_p, pc_p = _active(scene, "SettingsCamera", w.time), _active(scene, "CameraPhysical", w.time)
     sc = w.view(sc_p) if sc_p is not None else None
     pc = w.view(pc_p) if pc_p is not None else None
     fov = _view_fov(rv, sc, w)

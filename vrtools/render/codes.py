@@ -45,11 +45,14 @@ class Warnings:
     """The render's warnings, in order and de-duplicated by message, as Diagnostics pointing at the
     plugin they name (``Type@name``, or ``Type@name/param``) and its place in the file where known.
     It is also the :class:`~vrtools.vray.params.Collector` of the plugin views it hands out
-    (:meth:`view`), which report bad values as ``VRR04``."""
+    (:meth:`view`), which report bad values as ``VRR04``, and it carries the scene time the render
+    reads animated values at (``time``, a frame number: V-Ray's ``interpolate`` times are frames;
+    None: the first key of each), so that every view it hands out reads the same instant."""
 
-    def __init__(self) -> None:
+    def __init__(self, time: float | None = None) -> None:
         self.diagnostics: list[Diagnostic] = []
         self._seen: set[str] = set()
+        self.time = time
 
     def add(self, code: Code, plugin: Any, message: str, param: str | None = None) -> None:
         """Warn ``message`` (which names the plugin) about ``plugin`` (None: the scene as a whole)."""
@@ -68,8 +71,9 @@ class Warnings:
             self.diagnostics.append(diagnostic)
 
     def view(self, plugin: Any, time: float | None = None) -> PluginView:
-        """A typed view of ``plugin`` whose bad values are reported here (``VRR04``)."""
-        return PluginView(plugin, time, self, BAD_VALUE)
+        """A typed view of ``plugin`` whose bad values are reported here (``VRR04``), reading animated
+        values at ``time`` (default: the render's :attr:`time`)."""
+        return PluginView(plugin, self.time if time is None else time, self, BAD_VALUE)
 
     @property
     def messages(self) -> list[str]:

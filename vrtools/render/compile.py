@@ -6,6 +6,7 @@ lights, and the few settings plugins. Payloads of other plugins are never decode
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -54,6 +55,7 @@ class CompiledScene:
     pixel_filter: PixelFilter | None = None   # the scene's Filter* plugin; None: the 1-pixel box
     region: tuple[int, int, int, int] | None = None   # SettingsOutput's render region (x0, y0, x1, y1)
     save_alpha: bool = True    # SettingsOutput img_noAlpha off: the outputs carry alpha
+    time: float | None = None  # the frame animated values were read at (None: their first keys)
 
 
 def _pick_camera(scene: Scene, name: str | None, w: Warnings) -> Any:
@@ -73,18 +75,23 @@ def _pick_camera(scene: Scene, name: str | None, w: Warnings) -> Any:
 
 
 def compile_scene(scene: Scene, *, camera: str | None = None, width: int | None = None,
-                  height: int | None = None, base_dir: str = ".", rt_engine: bool = False) -> CompiledScene:
+                  height: int | None = None, base_dir: str = ".", rt_engine: bool = False,
+                  time: float | None = None) -> CompiledScene:
     """The scene as arrays the tracer reads, with its sampling settings (SettingsImageSampler, or
     SettingsRTEngine's with ``rt_engine``), filter and region; ``width``/``height`` override
-    SettingsOutput's image size. Raises RenderTooLarge (a ValueError) before reading any geometry
-    when the image would not fit in memory."""
+    SettingsOutput's image size. Every animated (``interpolate``) value is read at ``time``, a
+    frame number as V-Ray's key times are (the key in force then; None: the first key of each).
+    Raises RenderTooLarge (a ValueError) before reading any geometry when the image would not fit
+    in memory."""
+    if time is not None and not math.isfinite(time):
+        raise ValueError(f"the scene time must be a finite frame number: got {time!r}")
     with quiet_numpy():
-        return _compile(scene, camera, width, height, base_dir, rt_engine)
+        return _compile(scene, camera, width, height, base_dir, rt_engine, time)
 
 
 def _compile(scene: Scene, camera: str | None, width: int | None, height: int | None, base_dir: str,
-             rt_engine: bool) -> CompiledScene:
-    w = Warnings()
+             rt_engine: bool, time: float | None) -> CompiledScene:
+    w = Warnings(time)
     from ..schema import spec as _spec
     for p in scene.live_plugins():
         if _spec(p.type) is None and p.type not in LENS_SHADERS:
@@ -222,7 +229,7 @@ def _compile(scene: Scene, camera: str | None, width: int | None, height: int | 
                          background=bg, environment=envs, color_mapping=cmap, warnings=w, width=iw, height=ih,
                          exposure=view.exposure, uvw=uvw_tables(chans, mats, mc.m, w),
                          obj_axes=object_axes(chans, mats, mc.m), tri_fog=_fog_table(fogs), sampling=sampling,
-                         pixel_filter=pixel_filter, region=region, save_alpha=save_alpha)
+                         pixel_filter=pixel_filter, region=region, save_alpha=save_alpha, time=time)
 
 
 MAX_COORDINATE = 1e30

@@ -27,7 +27,7 @@ import numpy as np
 
 from .._fsutil import not_a_regular_file
 from ..parse import AColor, Color, Matrix, OutputRef, PluginRef, Scene
-from ..vray.bitmap import Transfer, transfer
+from ..vray.bitmap import Transfer
 from ..vray.params import PluginView
 from .codes import (APPROXIMATED, BAD_VALUE, INCOMPLETE_SCENE, UNREADABLE_INPUT, UNSUPPORTED_PARAMETER,
                     UNSUPPORTED_PLUGIN, Warnings)
@@ -288,7 +288,8 @@ def load_image(path: str, buf: Any, w: Warnings) -> np.ndarray | None:
     """Linear RGB float64 (H, W, 3) of a BitmapBuffer's file (cached per file and colour settings),
     decoded as :mod:`vrtools.vray.bitmap` says (``transfer_function`` when written, else
     ``color_space``), exactly as a surface texture of the same bitmap is."""
-    tf = transfer(buf)
+    from .textures import bitmap_transfer
+    tf = bitmap_transfer(buf, w)
     key = (os.path.abspath(path), os.path.getmtime(path), tf)
     if key in _IMAGE_CACHE:
         return _IMAGE_CACHE[key]

@@ -78,7 +78,7 @@ def mesh_of(scene: Scene, geom: Any, w: Warnings, base_dir: str, depth: int = 0)
     """(vertices (n,3), faces (T,3), normals, normal_faces, face_mtlIDs) in object space, or None."""
     t = geom.type
     if t == "GeomStaticMesh":
-        m = mesh_sample(geom, params=_RENDERED)     # the first key of an animated mesh
+        m = mesh_sample(geom, w.time, params=_RENDERED)     # an animated mesh at the render's time
         for name, kind in m.unreadable():
             w.add(UNREADABLE_INPUT, geom, f"GeomStaticMesh {geom.name}: '{name}' is not {kind}; it is ignored", name)
         v, f = m.vectors("vertices"), m.ints("faces")
@@ -117,11 +117,15 @@ def mesh_of(scene: Scene, geom: Any, w: Warnings, base_dir: str, depth: int = 0)
             w.add(UNREADABLE_INPUT, geom, f"GeomMeshFile {geom.name}: {path!r} {why}; the object is skipped", "file")
             return None
         try:
-            tri = read_vrmesh(full).mesh()
+            vrmesh = read_vrmesh(full)
+            tri = vrmesh.mesh()
         except Exception as exc:  # noqa: BLE001 - reported, the object is skipped
             w.add(UNREADABLE_INPUT, geom, f"GeomMeshFile {geom.name}: cannot read {path!r} ({exc}); the object is "
                   "skipped", "file")
             return None
+        if w.time is not None and vrmesh.frame_count > 1:
+            w.add(APPROXIMATED, geom, f"GeomMeshFile {geom.name}: {path!r} has {vrmesh.frame_count} frames; its "
+                  f"first is rendered at every time (animated proxies are not followed)", "file")
         faces = np.asarray(tri.faces, np.int64).reshape(-1, 3)
         return MeshArrays((np.asarray(tri.positions, np.float64), faces,
                            None if tri.normals is None else np.asarray(tri.normals, np.float64),

@@ -110,6 +110,8 @@ def exr_metadata(result: "RenderResult", *, timestamp: bool = False) -> list[tup
         attrs.append(("vrtools:scene", "string", s.scene))
     if s.region is not None:
         attrs.append(("vrtools:region", "int[4]", tuple(int(v) for v in s.region)))
+    if s.frame is not None:
+        attrs.append(("vrtools:frame", "float", float(s.frame)))
     if timestamp:
         attrs.append(("DateTime", "string", time.strftime("%Y:%m:%d %H:%M:%S")))
         attrs.append(("vrtools:renderTime", "float", float(s.time_s)))

@@ -34,7 +34,8 @@ import numpy as np
 
 from .._fsutil import not_a_regular_file
 from ..parse import AColor, Color, OutputRef, PluginRef, Scene
-from ..vray.bitmap import transfer
+from ..parse.values import key_times
+from ..vray.bitmap import Transfer, transfer
 from ..vray.params import PluginView
 from .codes import (APPROXIMATED, INCOMPLETE_SCENE, UNREADABLE_INPUT, UNSUPPORTED_PARAMETER, UNSUPPORTED_PLUGIN,
                     Warnings)
@@ -56,11 +57,25 @@ def check_image_size(width: int, height: int, channels: int) -> None:
         raise ValueError(f"{width}x{height}x{channels} pixels would need {need / 2 ** 30:.1f} GiB as float")
 
 
-def _view(plugin: Any) -> PluginView:
-    """A view of a texture-network plugin that does not report: a texture parameter the evaluator
-    cannot use falls back to its default silently (the texture's mean or a warning about the
-    texture as a whole says what is rendered)."""
-    return PluginView(plugin)
+def _view(plugin: Any, time: float | None) -> PluginView:
+    """A view of a texture-network plugin at the render's ``time`` that does not report: a texture
+    parameter the evaluator cannot use falls back to its default silently (the texture's mean or a
+    warning about the texture as a whole says what is rendered)."""
+    return PluginView(plugin, time)
+
+
+#: The BitmapBuffer parameters :func:`vrtools.vray.bitmap.transfer` reads (at their first keys).
+TRANSFER_PARAMS = ("transfer_function", "color_space", "gamma")
+
+
+def bitmap_transfer(buf: Any, w: Warnings) -> Transfer:
+    """How BitmapBuffer ``buf`` decodes its texels (:func:`vrtools.vray.bitmap.transfer`, which reads
+    first keys): when the render has a time and one of those parameters is animated, that is warned
+    about rather than taken silently from another frame."""
+    if w.time is not None and key_times(buf.get(name) for name in TRANSFER_PARAMS):
+        w.add(APPROXIMATED, buf, f"BitmapBuffer {buf.name}: an animated {'/'.join(TRANSFER_PARAMS)} is read at its "
+              f"first key, not at frame {w.time:g}")
+    return transfer(buf)
 
 
 # ------------------------------------------------------------------------------------------ hits
@@ -401,7 +416,7 @@ class TextureEvaluator:
         if t == "TexAColorOp":
             return self._acolorop(p, output, depth)
         if t in ("TexAColor", "TexFloat", "TexInt"):
-            return self.node(_view(p).value("texture"), depth)
+            return self.node(_view(p, self.w.time).value("texture"), depth)
         if t in ("TexBitmap", "TexChecker"):
             base = self._bitmap(p, depth) if t == "TexBitmap" else self._checker(p, depth)
             return None if base is None else _select(base, output, p, self.w)
@@ -409,7 +424,7 @@ class TextureEvaluator:
         return None
 
     def _acolorop(self, p: Any, output: str | None, depth: int) -> Tex:
-        v = _view(p)
+        v = _view(p, self.w.time)
         a = func(lambda x, m: x * m, self._or(v.value("color_a"), depth, (0, 0, 0, 1)),
                  self._or(v.value("mult_a"), depth, (1, 1, 1, 1)))
         b = func(lambda x, m: x * m, self._or(v.value("color_b"), depth, (0, 0, 0, 1)),
@@ -438,7 +453,7 @@ class TextureEvaluator:
         return func(one(ops[out]), a, b)
 
     def _common(self, p: Any, depth: int) -> dict[str, Any]:
-        v = _view(p)
+        v = _view(p, self.w.time)
         if v.flag("uv_noise_on", 0) or v.number("jitter", 0):
             self.w.add(UNSUPPORTED_PARAMETER, p, f"{p.type} {p.name}: UV noise / jitter is not rendered")
         return {"mult": self._or(v.value("color_mult"), depth, (1, 1, 1, 1)),
@@ -452,7 +467,7 @@ class TextureEvaluator:
                               (v.number("u", 0.0), v.number("v", 0.0), v.number("w", 1.0), v.number("h", 1.0)))}
 
     def _checker(self, p: Any, depth: int) -> Tex | None:
-        v = _view(p)
+        v = _view(p, self.w.time)
         white = self._or(v.value("white_color"), depth, (1, 1, 1, 1))
         black = self._or(v.value("black_color"), depth, (0, 0, 0, 0))
         uv = self.uvgen(v.value("uvwgen"), p)
@@ -466,7 +481,7 @@ class TextureEvaluator:
         return tex
 
     def _bitmap(self, p: Any, depth: int) -> Tex | None:
-        v = _view(p)
+        v = _view(p, self.w.time)
         ref = v.value("bitmap")
         buf = self.scene.get(ref.name) if isinstance(ref, PluginRef) else None
         if buf is None or buf.type != "BitmapBuffer":
@@ -475,7 +490,7 @@ class TextureEvaluator:
         img = self._image(buf)
         if img is None:
             return None
-        bv = _view(buf)
+        bv = _view(buf, self.w.time)
         ft = bv.integer("filter_type", 1)
         if ft not in (-1, 0):
             self.w.add(APPROXIMATED, buf, f"BitmapBuffer {buf.name}: filter_type {ft} rendered as a bilinear lookup "
@@ -501,7 +516,7 @@ class TextureEvaluator:
     def _image(self, buf: Any) -> Image | None:
         """The BitmapBuffer's pixels as linear RGBA (8-bit files stay 8-bit with a decoding
         table), read once per file and buffer."""
-        path = str(_view(buf).value("file") or "")
+        path = str(_view(buf, self.w.time).value("file") or "")
         full = path if os.path.isabs(path) else os.path.join(self.base_dir, path)
         key = f"{full}|{buf.name}"
         if key in self.images:
@@ -535,7 +550,7 @@ class TextureEvaluator:
         rgb = np.repeat(px[:, :, :1], 3, axis=2) if nch < 3 else px[:, :, :3]
         one = 255 if is_byte else 1.0
         alpha = px[:, :, 3:4] if nch >= 4 else (px[:, :, 1:2] if nch == 2 else np.full_like(px[:, :, :1], one))
-        tf = transfer(buf)                # transfer_function when written, else color_space (vray.bitmap)
+        tf = bitmap_transfer(buf, self.w)  # transfer_function when written, else color_space (vray.bitmap)
 
         def decode(c: np.ndarray) -> np.ndarray:
             return tf.decode(c, is_float)
@@ -559,7 +574,7 @@ class TextureEvaluator:
         if ref.name in self.uvgens:
             return self.uvgens[ref.name]
         g = self.scene[ref.name]
-        v = _view(g)
+        v = _view(g, self.w.time)
         inner_ref = v.value("uvwgen")
         inner = self.uvgen(inner_ref, g, depth + 1) if inner_ref is not None else None
         out: UVGen | None
