@@ -1,6 +1,7 @@
-"""Executor overhead per task: local process pool and Dask against the in-process anchor.
+"""Executor overhead per task, and real batches (convert, a tiled render) on 1 vs 2 workers.
 
-    .venv/bin/python bench/scale.py [--tasks 400] [--workers 2] [--repeat 3] [--scheduler tcp://HOST:PORT] [--markdown]
+    .venv/bin/python bench/scale.py [--tasks 400] [--workers 2] [--repeat 3] [--scheduler tcp://HOST:PORT]
+                                    [--meshes 200] [--tiles 16] [--markdown]
 
 N trivial tasks (``fn(i) -> i``) through ``vrtools.executor``: in this process (``jobs=1``, the
 anchor: the cost of the loop itself), a local pool of ``--workers`` processes, and a Dask
@@ -10,6 +11,15 @@ batch) is shown on its own. Target: Dask below 50 ms of overhead per task.
 
 A second table shows the cost model of ``shared()``: ``--shared-tasks`` tasks each reading an
 ``--shared-mb`` MB object, sent per task inside the item against once per worker through a handle.
+
+The workload table runs what ``vrtool convert IN... OUT/`` and ``vrtool render --tiles`` run
+(``vrtools.convert.batch.convert_batch``, ``vrtools.render.distributed.render_tiles``): ``--meshes``
+generated OBJ meshes (``--mesh-triangles`` each) converted to .vrmesh, and the Cornell box rendered
+as ``--tiles`` tiles, each in this process (the anchor), on a local pool of ``--workers`` processes
+and on a Dask ``local:W`` cluster. Each row is the whole batch as a user waits for it, the pool's
+start and every worker's scene compile included (the cluster's own start is not: a user starts it
+once). Speed-up = anchor time / row time; target >= 1.8x on 2 cores for both. The outputs of every
+row are checked to be byte-identical (meshes) and bit-identical (image) to the anchor's.
 """
 
 from __future__ import annotations
@@ -72,6 +82,105 @@ def measure_shared(spec: tuple[str | None, int | None], n: int, mb: float) -> tu
         return inline, via_handle
 
 
+def make_meshes(folder: str, count: int, triangles: int) -> list[str]:
+    """``count`` OBJ files of a deformed sphere of about ``triangles`` triangles each (UVs too),
+    different per file (made once, kept in bench/_data)."""
+    import numpy as np
+    os.makedirs(folder, exist_ok=True)
+    side = max(4, int((triangles / 2) ** 0.5))
+    u, v = np.meshgrid(np.linspace(0, 1, side + 1), np.linspace(0, 1, side + 1))
+    uv = np.stack([u.ravel(), v.ravel()], 1)
+    i = np.arange(side)
+    a = (i[:, None] * (side + 1) + i[None, :]).ravel()
+    quads = np.stack([a, a + 1, a + side + 2, a + side + 1], 1) + 1
+    faces = "".join(f"f {p}/{p} {q}/{q} {r}/{r} {t}/{t}\n" for p, q, r, t in quads.tolist())
+    vts = "".join(f"vt {x:.6f} {y:.6f}\n" for x, y in uv.tolist())
+    paths = []
+    for k in range(count):
+        path = os.path.join(folder, f"mesh{k:04d}.obj")
+        paths.append(path)
+        if os.path.exists(path):
+            continue
+        theta, phi = uv[:, 0] * 2 * np.pi, uv[:, 1] * np.pi
+        r = 1.0 + 0.1 * np.sin((3 + k % 7) * theta) * np.sin((2 + k % 5) * phi)
+        pos = np.stack([r * np.sin(phi) * np.cos(theta), r * np.sin(phi) * np.sin(theta), r * np.cos(phi)], 1)
+        with open(path + ".tmp", "w") as f:
+            f.write("".join(f"v {x:.6f} {y:.6f} {z:.6f}\n" for x, y, z in pos.tolist()) + vts + faces)
+        os.replace(path + ".tmp", path)
+    return paths
+
+
+def convert_row(spec: tuple[str | None, int | None], meshes: list[str], out: str) -> tuple[float, str]:
+    """(seconds for the whole batch, description), the pool's start included."""
+    import shutil
+    from vrtools.convert.batch import convert_batch, missing_outputs
+    shutil.rmtree(out, ignore_errors=True)
+    scheduler, jobs = spec
+    with executor_for(scheduler, jobs) as ex:
+        where = ex.describe()
+        t = time.perf_counter()
+        items = convert_batch(ex, meshes, out)
+        took = time.perf_counter() - t
+    bad = [i.error for i in items if not i.ok] + missing_outputs(items)
+    if bad:
+        raise SystemExit(f"convert batch failed: {bad[:3]}")
+    return took, where
+
+
+def render_row(spec: tuple[str | None, int | None], scene: str, tiles: int, width: int, spp: int) -> tuple[float, Any, str]:
+    """(seconds for the whole tiled render, the result, description)."""
+    from vrtools.render.distributed import render_tiles
+    scheduler, jobs = spec
+    with executor_for(scheduler, jobs) as ex:
+        where = ex.describe()
+        t = time.perf_counter()
+        result = render_tiles(scene, ex, tiles, spp=spp, width=width, height=width, seed=1)
+        return time.perf_counter() - t, result, where
+
+
+def workloads(args: argparse.Namespace, have_dask: bool) -> list[list[str]]:
+    import filecmp
+    import numpy as np
+    specs: list[tuple[str, tuple[str | None, int | None]]] = [
+        ("1 process (anchor)", ("processes", 1)), (f"{args.workers} local processes", ("processes", args.workers))]
+    if have_dask:
+        specs.append((f"Dask local:{args.workers}", (f"local:{args.workers}", None)))
+    rows: list[list[str]] = []
+    data = os.path.join(HERE, "_data", "scale")
+    if args.meshes:
+        meshes = make_meshes(os.path.join(data, f"meshes_{args.mesh_triangles}"), args.meshes, args.mesh_triangles)
+        anchor_out = os.path.join(data, "out_anchor")
+        anchor = None
+        for name, spec in specs:
+            out = anchor_out if anchor is None else os.path.join(data, "out_row")
+            took, _ = convert_row(spec, meshes, out)
+            if anchor is None:
+                anchor = took
+            else:
+                names = sorted(os.listdir(anchor_out))
+                _, diff, errors = filecmp.cmpfiles(anchor_out, out, names, shallow=False)
+                if diff or errors or sorted(os.listdir(out)) != names:
+                    raise SystemExit(f"{name}: the .vrmesh files differ from the anchor's: {(diff + errors)[:3]}")
+            rows.append([f"convert {args.meshes} meshes ({args.mesh_triangles} tri)", name, f"{took:.2f}",
+                         f"{took / args.meshes * 1e3:.1f}", f"{anchor / took:.2f}x" if took != anchor else "",
+                         ">= 1.8x" if took != anchor else "",
+                         ("PASS" if anchor / took >= 1.8 else "FAIL") if took != anchor else ""])
+    if args.tiles:
+        scene = os.path.join(os.path.dirname(HERE), "fixtures", "render", "cornell.vrscene")
+        anchor, image = None, None
+        for name, spec in specs:
+            took, result, _ = render_row(spec, scene, args.tiles, args.render_width, args.render_spp)
+            if anchor is None:
+                anchor, image = took, result.image
+            elif not np.array_equal(result.image, image):
+                raise SystemExit(f"{name}: the tiled image differs from the anchor's")
+            rows.append([f"render {args.tiles} tiles ({args.render_width}x{args.render_width}, {args.render_spp} spp)",
+                         name, f"{took:.2f}", f"{took / args.tiles * 1e3:.0f}",
+                         f"{anchor / took:.2f}x" if took != anchor else "", ">= 1.8x" if took != anchor else "",
+                         ("PASS" if anchor / took >= 1.8 else "FAIL") if took != anchor else ""])
+    return rows
+
+
 def git_rev() -> str:
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=HERE, capture_output=True,
@@ -98,6 +207,11 @@ def main() -> None:
     ap.add_argument("--scheduler", help="also measure a running Dask cluster (tcp://HOST:PORT)")
     ap.add_argument("--shared-mb", type=float, default=8.0)
     ap.add_argument("--shared-tasks", type=int, default=40)
+    ap.add_argument("--meshes", type=int, default=200, help="meshes in the convert batch (0: skip)")
+    ap.add_argument("--mesh-triangles", type=int, default=20000)
+    ap.add_argument("--tiles", type=int, default=16, help="tiles of the render (0: skip)")
+    ap.add_argument("--render-width", type=int, default=128)
+    ap.add_argument("--render-spp", type=int, default=64)
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()
     began = time.perf_counter()
@@ -128,6 +242,7 @@ def main() -> None:
         inline, via = measure_shared(spec, args.shared_tasks, args.shared_mb)
         shared_rows.append([name, f"{inline:.2f}", f"{via:.2f}", f"{inline / via:.1f}x"])
 
+    work = workloads(args, have_dask)
     print("# Executor overhead: bench/scale.py")
     print()
     print(f"- date: {datetime.now(timezone.utc).replace(microsecond=0).isoformat()}")
@@ -145,6 +260,11 @@ def main() -> None:
           "(handle column includes sending it once per worker)")
     print()
     print(table(shared_rows, ["executor", "in every item s", "shared handle s", "speed-up"], args.markdown))
+    if work:
+        print()
+        print("Workloads: the whole batch, pool start and worker compiles included; outputs identical to the anchor's")
+        print()
+        print(table(work, ["batch", "executor", "s", "ms per task", "speed-up", "target", "result"], args.markdown))
 
 
 if __name__ == "__main__":
