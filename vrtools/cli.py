@@ -759,6 +759,8 @@ def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: 
     local worker processes (--jobs) or a Dask cluster (--scheduler)."""
     from pathlib import Path
     from .convert.pipeline import ConvertOptions
+    from .malloc import tune_malloc
+    tune_malloc()      # our own process: NumPy temporaries reused instead of page-faulted again (vrtools.malloc)
     if smooth_normals and smooth_angle is None:
         smooth_angle = 30.0
     options = ConvertOptions(up=up, source_up=source_up, flip=flip, scale=scale, fps=fps, meters_per_unit=meters_per_unit,

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from types import TracebackType
 from typing import Any, Callable, Generic, Iterable, Iterator, Protocol, TypeVar, runtime_checkable
 
+from .malloc import tune_malloc
 from .signals import Terminated, raise_on_termination
 
 __all__ = [
@@ -346,6 +347,7 @@ def _pool_init(shared: dict[str, Any], notes: Any) -> None:
     global _NOTES
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     raise_on_termination()
+    tune_malloc()       # a worker of ours runs NumPy-heavy tasks only (see vrtools.malloc)
     _SHARED.clear()
     _SHARED.update(shared)
     _NOTES = notes
@@ -598,6 +600,7 @@ def _dask_task(fn: Callable[[Any], Any], max_attempts: int, anchor: str, index: 
     batch's anchor) before ``fn`` runs, so that a start that never finished means a dead worker, and
     a task that has used up its attempts is refused without running."""
     from distributed import get_client, get_worker
+    tune_malloc()       # once per worker process: Dask's own malloc setting costs ~20% (see vrtools.malloc)
     address = get_worker().address
     client = get_client()
     path = [anchor, str(index)]

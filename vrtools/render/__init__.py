@@ -19,7 +19,6 @@ frames on vrtools' executor). Animated values are read at one scene time (``time
 from __future__ import annotations
 
 import os
-import sys
 from dataclasses import dataclass, field
 from time import perf_counter
 from typing import Callable, Iterator, Sequence
@@ -32,6 +31,7 @@ from .compile import CompiledScene, compile_scene
 from .film import Film, pixel_slice
 from .integrator import PassStats
 from .parallel import AOV_CHANNELS, default_jobs, make_runner, new_aovs
+from ..malloc import tune_malloc
 from .output import color_map, write_image, write_outputs
 from .codes import CLAMPED
 from .safety import RenderTooLarge, check_render_memory, quiet_numpy, zero_nonfinite
@@ -116,30 +116,6 @@ class RenderResult:
     def warnings(self) -> list[Diagnostic]:
         """What the renderer approximated, ignored or could not read (``summary.warnings``)."""
         return self.summary.warnings
-
-
-_MALLOC_TUNED = False
-
-
-def tune_malloc() -> None:
-    """Keep freed heap memory for reuse (glibc only, once per process): each bounce allocates and
-    frees hundreds of 0.25-1 MB NumPy temporaries, and glibc's default thresholds hand them back to
-    the kernel (mmap/trim), so every new one page-faults again. With allocations below 64 MB
-    served from the heap and up to 256 MB of free heap kept, renders run ~10% faster (measured on
-    the Cornell box, 256x256). This changes the whole process's allocator, so the library never
-    calls it on its own: ``vrtool render``, ``vrtool demo`` and bench/render.py do (a host
-    application may too). Set VRTOOLS_MALLOC_DEFAULT=1 to leave malloc alone."""
-    global _MALLOC_TUNED
-    if _MALLOC_TUNED or not sys.platform.startswith("linux") or os.environ.get("VRTOOLS_MALLOC_DEFAULT"):
-        return
-    _MALLOC_TUNED = True
-    try:
-        import ctypes
-        libc = ctypes.CDLL("libc.so.6")
-        libc.mallopt(-1, 256 << 20)   # M_TRIM_THRESHOLD
-        libc.mallopt(-3, 64 << 20)    # M_MMAP_THRESHOLD
-    except (OSError, AttributeError):   # not glibc
-        pass
 
 
 def round_ends(smp: Sampling) -> Iterator[int]:
