@@ -352,3 +352,12 @@ def test_quiet_drops_status_lines(tmp_path: Path) -> None:
     assert code == 0 and "-> '/mnt/proj/a.png'" in out and err == ""
     code, out, err = run("demo", "-q", "--spp", "1", str(tmp_path / "demo"))
     assert (code, out, err) == (0, "", "") and (tmp_path / "demo" / "demo.png").is_file()
+
+
+def test_info_skips_frame_comments_that_are_not_numbers(tmp_path: Path) -> None:
+    scene = tmp_path / "frames.vrscene"
+    scene.write_text("SettingsOutput {}\n// Frame at time 1.2.3\n// Frame at time .\n"
+                     "// Frame at time 2.5\n// Frame at time -1\n")
+    code, out, err = run("info", "--output-format", "json", str(scene))
+    assert code == 0, err
+    assert strict_json(out)["frame_range"] == [-1.0, 2.5]

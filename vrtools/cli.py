@@ -499,14 +499,6 @@ def _print_convert_result(result: Any) -> None:
         click.echo(f"  note: {note.message}")
 
 
-def _clear_bar(bar: Any) -> None:
-    """Wipe a progress bar's unfinished line from the terminal before a result is printed, and
-    have it drawn again at its next report."""
-    if bar is not None and bar.open:
-        click.echo("\r\x1b[K", err=True, nl=False)
-        bar.open, bar.shown = False, None
-
-
 def _report_batch_item(item: Any, as_json: bool, quiet: bool) -> None:
     """One finished job of a batch: a note when it was run again (stderr), its error (stderr) or
     its results (stdout; in JSON they are printed at the end)."""
@@ -556,7 +548,8 @@ def _convert_batch(jobs: list[Any], scheduler: str | None, n_jobs: int | None, a
         try:
             for item in run_batch(ex, jobs, on_progress=progress):
                 items.append(item)
-                _clear_bar(bar)
+                if bar is not None:
+                    bar.clear()
                 _report_batch_item(item, as_json, quiet)
                 if bar is not None and done[0] < len(jobs):     # the bar again, below the lines printed
                     progress(done[0], len(jobs))

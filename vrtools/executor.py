@@ -257,6 +257,12 @@ class Executor(Protocol):
     def slots(self) -> int:
         """How many tasks can run at once (pool size, or the cluster's threads)."""
 
+    @property
+    def shares_folder(self) -> bool:
+        """Whether the tasks run in this process's working folder, on this machine (local
+        processes, ``local:N``): relative paths mean the same there. False for a remote scheduler,
+        whose workers have their own: batch commands send them absolute paths."""
+
     def describe(self) -> str:
         """One line for the user: where the tasks run."""
 
@@ -399,6 +405,10 @@ class LocalExecutor(_Base):
     @property
     def slots(self) -> int:
         return self.jobs
+
+    @property
+    def shares_folder(self) -> bool:
+        return True
 
     def describe(self) -> str:
         return "in this process" if self.jobs == 1 else f"{self.jobs} local processes"
@@ -710,6 +720,12 @@ class DaskExecutor(_Base):
     @property
     def slots(self) -> int:
         return int(sum(self._client.nthreads().values()))
+
+    @property
+    def shares_folder(self) -> bool:
+        """True for ``local:N`` (its workers are this machine's processes, started in this folder);
+        False for a scheduler's address, even on this machine: its workers may run anywhere."""
+        return self._cluster is not None
 
     def describe(self) -> str:
         info = self._client.scheduler_info()

@@ -54,6 +54,14 @@ class ProgressBar:
             self.stream.write("\n")
         self.stream.flush()
 
+    def clear(self) -> None:
+        """Wipe an unfinished line (so that other output can be printed in its place); the next
+        report draws it again at once."""
+        if self.open:
+            self.stream.write("\r\x1b[K")
+            self.stream.flush()
+            self.open, self.shown = False, None
+
     def close(self) -> None:
         """End a line left unfinished (the work failed or stopped early), so that what follows
         starts on its own line."""

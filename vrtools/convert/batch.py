@@ -11,8 +11,9 @@ which :func:`remove_stale_temporaries` removes once the batch is done.
 
 Paths are used as given: relative ones are relative to the working folder of the process running
 the task. Local worker processes and a ``local:N`` Dask cluster share this process's folder; the
-workers of a remote Dask scheduler have their own, so give them absolute paths on a file system
-they share (:func:`missing_outputs` finds outputs written somewhere this process cannot see).
+workers of a remote Dask scheduler have their own, so :func:`run_batch` sends them absolute paths
+(``executor.shares_folder`` False), which must name the same files there: shared storage mounted
+at the same path (:func:`missing_outputs` finds outputs written somewhere this process cannot see).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from typing import Any, Callable, Iterable, Iterator, Protocol, Sequence
 from ..vray.mesh import MeshError
 from .pipeline import ConvertOptions, ConvertResult, convert, convert_frames_per_file, convert_nodes
 
-__all__ = ["BatchItem", "ConvertJob", "JobOutcome", "batch_jobs", "convert_any", "convert_batch", "convert_job",
+__all__ = ["BatchItem", "ConvertJob", "JobOutcome", "absolute_job", "batch_jobs", "convert_any", "convert_batch", "convert_job",
            "missing_outputs", "remove_stale_temporaries", "run_batch"]
 
 
@@ -126,6 +127,12 @@ def convert_job(job: ConvertJob) -> JobOutcome:
         return JobOutcome([], f"vrtool: {err}")
 
 
+def absolute_job(job: ConvertJob) -> ConvertJob:
+    """The job with absolute input and output paths (for workers whose working folder is not
+    this process's: the workers of a remote Dask scheduler)."""
+    return ConvertJob(tuple(os.path.abspath(p) for p in job.inputs), os.path.abspath(job.output), job.options)
+
+
 def _failure(job: ConvertJob, error: Any) -> str:
     """The message of a job whose task failed (``error``: a ``TaskError``): its worker died on
     every attempt, or the task raised what a bad input does not (a bug)."""
@@ -142,6 +149,8 @@ def run_batch(executor: TaskRunner, jobs: Sequence[ConvertJob], *, retries: int 
     A job whose worker process died is run again, up to ``retries`` times; one that failed on
     every attempt is an item with its error, like a bad file, and the others go on.
     ``on_progress(done, total)`` follows the tasks as they finish."""
+    if not getattr(executor, "shares_folder", True):      # a remote cluster: its workers have their own folder
+        jobs = [absolute_job(job) for job in jobs]
     for r in executor.map_tasks(convert_job, list(jobs), retries=retries, on_progress=on_progress):
         job: ConvertJob = r.item
         if r.error is not None:

@@ -478,7 +478,9 @@ def _lint_on(executor: TaskRunner, inputs: list[str], configs: dict[str, LintCon
     """Every input a task on ``executor``, in input order; a task that failed (its worker
     process died on every attempt, or a bug) makes its file a failure, as an unreadable one."""
     out: list[FileLint] = []
-    jobs = [LintJob(f, configs[f]) for f in inputs]
+    # a remote cluster's workers have their own working folder: they get absolute paths
+    here = getattr(executor, "shares_folder", True)
+    jobs = [LintJob(f if here else os.path.abspath(f), configs[f]) for f in inputs]
     for r in executor.map_tasks(lint_task, jobs, on_progress=on_progress):
         if r.error is None:
             out.append(r.value)

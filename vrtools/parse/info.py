@@ -21,7 +21,8 @@ _HEADER_PATTERNS = [
     ("exported_at", re.compile(r"Exported at (.+?)\s*$")),
     ("host", re.compile(r"(V-Ray/Blender [\d.]+)")),
 ]
-_FRAME_COMMENT = re.compile(r"//\s*Frame at time\s+(-?[\d.]+)")
+#: ``// Frame at time N`` comments (a number: ``1.2.3`` or ``.`` is not one, and is skipped)
+_FRAME_COMMENT = re.compile(r"//\s*Frame at time\s+(-?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)(?![\w.])")
 
 
 @dataclass
