@@ -8,6 +8,11 @@ against the reference mean (bias), and Mrays/s for ours.
     .venv/bin/python bench/render.py [--spp 4 16 64] [--ref-spp 1024] [--variants scalar_rgb ...]
     .venv/bin/python bench/render.py --scaling [--scaling-spp 32] [--repeat 3] [--jobs 2]   # 1 vs N processes
 
+``--thresholds T...`` adds our adaptive renders (``--noise-threshold T``, V-Ray's threshold model, at
+most ``--adaptive-max-spp`` samples a pixel): the render a user gets by asking for a noise level
+instead of a sample count. Equal time is then judged at Mitsuba's own points: our RMSE interpolated
+(log-log) at the time Mitsuba took for each of its sample counts, against Mitsuba's RMSE there.
+
 llvm_ad_rgb: Mitsuba 3.9's LLVM back end needs libLLVM 19 (Debian's ``libllvm19``, then
 ``DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1``); with only LLVM 14/15 ("Cannot
 select fminimum") Mitsuba 3.5.2 with Dr.Jit 0.4.6 runs instead. Put that in a venv of its own and
@@ -68,7 +73,7 @@ def metrics(img: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> tuple[float, 
     return rmse, rmse_m, rel
 
 
-LABELS = {"ours": "vrtools.render", "scalar_rgb": "Mitsuba 3 scalar_rgb", "llvm_ad_rgb": "Mitsuba 3 llvm_ad_rgb"}
+LABELS = {"ours": "vrtools.render", "adaptive": "vrtools.render, noise threshold", "scalar_rgb": "Mitsuba 3 scalar_rgb", "llvm_ad_rgb": "Mitsuba 3 llvm_ad_rgb"}
 
 
 def plot(rows: list[tuple], path: str, title: str = "Cornell box 256x256: error against render time") -> None:
@@ -149,6 +154,9 @@ def main() -> None:
     ap.add_argument("--scaling-spp", type=int, default=32)
     ap.add_argument("--target-rmse", type=float, default=0.01, help="Report the time each renderer needs for it.")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--thresholds", type=float, nargs="*", default=[],
+                    help="Also render ours adaptively at these noise thresholds (e.g. 0.08 0.04 0.02 0.01).")
+    ap.add_argument("--adaptive-max-spp", type=int, default=4096)
     args = ap.parse_args()
     tune_malloc()   # as `vrtool render` does
     if args.scaling:
@@ -180,6 +188,13 @@ def main() -> None:
         rows.append(("ours", spp, s.time_s, *r))
         print(f"{'vrtools.render':<22}{spp:>6}{s.time_s:>9.2f}{r[0]:>10.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
               f"{img.mean() / ref.mean():>10.4f}{s.mrays_per_s:>9.2f}")
+    for th in args.thresholds:
+        res = render_scene(scene, noise_threshold=th, spp=args.adaptive_max_spp, seed=1, jobs=args.jobs)
+        s = res.summary
+        r = metrics(res.image, ref, mask)
+        rows.append(("adaptive", round(s.mean_spp), s.time_s, *r))
+        print(f"{'vrtools.render t=' + format(th, 'g'):<22}{s.mean_spp:>6.0f}{s.time_s:>9.2f}{r[0]:>10.4f}{r[1]:>11.4f}"
+              f"{r[2]:>10.5f}{res.image.mean() / ref.mean():>10.4f}{s.mrays_per_s:>9.2f}")
     for variant in args.variants:
         for spp in args.spp:
             img, t = render_mitsuba(variant, spp, seed=7, python=pythons[variant])
@@ -195,8 +210,20 @@ def main() -> None:
         slope, icpt = np.polyfit(lt, le, 1)
         for t, e in ours:
             print(f"equal time {t:.2f} s: our RMSE / Mitsuba {variant} RMSE = {e / np.exp(icpt + slope * np.log(t)):.2f}")
+    # at Mitsuba's own points: each of our curves (log-log fit) at the time Mitsuba took
+    ours_names = ["ours"] + (["adaptive"] if args.thresholds else [])
+    fits = {}
+    for name in ours_names:
+        pts = [(t, e) for n, _, t, e, *_ in rows if n == name]
+        fits[name] = np.polyfit(np.log([t for t, _ in pts]), np.log([e for _, e in pts]), 1)
+    for variant in args.variants:
+        for n, spp, t, e, *_ in rows:
+            if n == variant:
+                ratios = ", ".join(f"{LABELS[name]} {np.exp(np.polyval(fits[name], np.log(t))) / e:.2f}"
+                                   for name in ours_names)
+                print(f"at Mitsuba {variant} {spp} spp ({t:.2f} s): our RMSE / theirs = {ratios}")
     # time to a target RMSE: the log-log fit of each renderer's (time, RMSE) points, solved for it
-    for name in ["ours", *args.variants]:
+    for name in [*ours_names, *args.variants]:
         pts = [(t, e) for n, _, t, e, *_ in rows if n == name]
         slope, icpt = np.polyfit(np.log([t for t, _ in pts]), np.log([e for _, e in pts]), 1)
         print(f"time to RMSE {args.target_rmse:g}: {LABELS.get(name, name)} "
