@@ -1124,6 +1124,8 @@ def _codes(values: tuple[str, ...]) -> list[str]:
 @click.option("--extend-select", multiple=True, help="Rules to add to the selection.")
 @click.option("--config", "config_file", type=click.Path(dir_okay=False, exists=True),
               help="A vrtool.toml or pyproject.toml for every file (default: the nearest one upward from each file).")
+@click.option("--follow-symlinks", is_flag=True,
+              help="In folders, also lint symbolic links that lead out of the folder (default: skipped, with a note).")
 @click.option("--standalone", is_flag=True,
               help="Check every file as a whole scene: a fragment's dangling references are errors.")
 @click.option("--fix", is_flag=True, help="Apply safe fixes in place.")
@@ -1147,7 +1149,7 @@ def _codes(values: tuple[str, ...]) -> list[str]:
 def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...], extend_select: tuple[str, ...],
          config_file: str | None, standalone: bool, fix: bool, unsafe_fixes: bool, diff: bool, output_format: str,
          statistics: bool, list_rules: bool, markdown: bool, exit_zero: bool, fail_on: str, quiet: bool,
-         jobs: int | None, scheduler: str | None) -> None:
+         jobs: int | None, scheduler: str | None, follow_symlinks: bool) -> None:
     """Lint .vrscene files or folders (default: the current folder).
 
     Each file is linted with the nearest configuration upward from it (--config: one for all).
@@ -1193,7 +1195,8 @@ def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...
                 lint_config.load_file(Path(config_file)) if config_file else None,
                 select=_codes(select), ignore=_codes(ignore), extend_select=_codes(extend_select))
             run = lint_paths(paths or (".",), configs, fix=fix, unsafe_fixes=unsafe_fixes, diff=diff,
-                             standalone=standalone, executor=where, on_progress=progress)
+                             standalone=standalone, executor=where, on_progress=progress,
+                             follow_symlinks=follow_symlinks)
     except lint_config.ConfigError as err:
         _fail_input(f"vrtool: {err}")
     finally:
@@ -1204,6 +1207,9 @@ def lint(paths: tuple[str, ...], select: tuple[str, ...], ignore: tuple[str, ...
         return
     for bad in run.unreadable:
         click.echo(str(bad), err=True)
+    if not quiet:
+        for skipped in run.skipped:
+            click.echo(f"vrtool: note: {skipped} (--follow-symlinks lints it)", err=True)
     for file_run in run.files:
         for conflict in file_run.conflicts:
             click.echo(f"vrtool: {conflict}", err=True)

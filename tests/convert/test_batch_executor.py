@@ -20,6 +20,7 @@ from vrtools.convert import batch
 from vrtools.convert.batch import ConvertJob, convert_job
 from vrtools.executor import ENV_VAR, LocalExecutor
 
+from ..remote_like import RemoteLikeExecutor
 from ..runner import run_vrtool
 
 trimesh = pytest.importorskip("trimesh")
@@ -354,31 +355,15 @@ def test_dask_missing_names_the_extra(tmp_path: Path) -> None:
     assert "pip install 'vrtools[dask]'" in r.stderr and "Traceback" not in r.stderr
 
 
-class _RemoteLike(LocalExecutor):
-    """An executor whose workers (here: this process) do not share the client's folder, as a remote
-    Dask scheduler's: the batch must send them absolute paths."""
-
-    seen: list = []
-
-    @property
-    def shares_folder(self) -> bool:
-        return False
-
-    def map_tasks(self, fn, items, **kw):
-        items = list(items)
-        type(self).seen = items
-        return super().map_tasks(fn, items, **kw)
-
-
 def test_a_remote_clusters_workers_get_absolute_paths(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from vrtools.convert.batch import convert_batch, missing_outputs
     trimesh = pytest.importorskip("trimesh")
     (tmp_path / "in").mkdir()
     trimesh.creation.box().export(tmp_path / "in" / "box.obj")
     monkeypatch.chdir(tmp_path)
-    with _RemoteLike(1) as ex:
+    with RemoteLikeExecutor(1) as ex:
         items = convert_batch(ex, ["in/box.obj"], "out")
-    job = _RemoteLike.seen[0]
+    job = RemoteLikeExecutor.seen[0]
     assert os.path.isabs(job.inputs[0]) and os.path.isabs(job.output)
     assert job.output == str(tmp_path / "out" / "box.vrmesh")
     assert all(item.ok for item in items) and not missing_outputs(items)

@@ -22,6 +22,7 @@ from vrtools.lint.config import ConfigResolver
 from vrtools.lint.run import LintJob, lint_task, worth_a_pool
 
 from ..conftest import CORPUS, FIXTURES
+from ..remote_like import RemoteLikeExecutor
 from ..runner import run_vrtool
 
 SCENES = FIXTURES / "scenes"       # valid and invalid scenes: an unreadable one, and includes
@@ -167,28 +168,13 @@ def test_dask_missing_names_the_extra(blocked_dask: dict[str, str]) -> None:
     assert "pip install 'vrtools[dask]'" in r.stderr and "Traceback" not in r.stderr
 
 
-class _RemoteLike(LocalExecutor):
-    """Workers (here: this process) that do not share the client's folder, as a remote scheduler's."""
-
-    seen: list = []
-
-    @property
-    def shares_folder(self) -> bool:
-        return False
-
-    def map_tasks(self, fn, items, **kw):
-        items = list(items)
-        type(self).seen = items
-        return super().map_tasks(fn, items, **kw)
-
-
 def test_a_remote_clusters_workers_get_absolute_paths(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from vrtools.lint.run import lint_paths
     (tmp_path / "s").mkdir()
     for name in ("a", "b"):
         (tmp_path / "s" / f"{name}.vrscene").write_text("SettingsOutput {\n  img_width=64;\n}\n")
     monkeypatch.chdir(tmp_path)
-    with _RemoteLike(1) as ex:
+    with RemoteLikeExecutor(1) as ex:
         run = lint_paths(["s"], executor=ex)
-    assert [job.path for job in _RemoteLike.seen] == [str(tmp_path / "s" / "a.vrscene"), str(tmp_path / "s" / "b.vrscene")]
+    assert [job.path for job in RemoteLikeExecutor.seen] == [str(tmp_path / "s" / "a.vrscene"), str(tmp_path / "s" / "b.vrscene")]
     assert len(run.files) == 2 and not run.unreadable

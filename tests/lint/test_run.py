@@ -189,6 +189,18 @@ def test_a_folder_run_does_not_follow_links_out_of_the_folder(tmp_path: Path) ->
     assert lint_paths(tmp_path / "q").inputs == []
 
 
+def test_the_cli_says_which_links_it_skipped_and_follows_them_when_asked(tmp_path: Path) -> None:
+    root, outside = _tree_with_links(tmp_path)
+    code, out, err = run_vrtool("lint", root, "--output-format", "json", "--select", "VR001")
+    assert f"vrtool: note: {root / 'x.vrscene'}: skipped, a symbolic link out of the linted folder" in err
+    assert code == 0 and not any(secret in out for secret in SECRETS)
+    code, out, err = run_vrtool("lint", root, "--output-format", "json", "--select", "VR001", "--follow-symlinks")
+    assert "skipped" not in err and code == 1                      # linted: the passwd file is no scene (VR001)
+    assert [d["code"] for d in json.loads(out)] == ["VR001"]
+    code, _, err = run_vrtool("lint", root, "-q", "--select", "VR001")
+    assert "skipped" not in err                                    # -q: only the findings
+
+
 def test_no_report_quotes_a_file_that_is_not_a_scene(tmp_path: Path) -> None:
     root, _ = _tree_with_links(tmp_path)
     named = root / "x.vrscene"                  # named explicitly: linted, as asked

@@ -3,8 +3,8 @@
 from .config import ConfigError, LintConfig
 from .engine import LintResult, apply_fixes, lint_file, lint_scene, lint_text
 from .rule import RULES, Finding, Fix, Rule, rule
-from .run import FileDiff, FileRun, FixConflict, LintRun, Unreadable, lint_paths
+from .run import FileDiff, FileRun, FixConflict, LintRun, Skipped, Unreadable, lint_paths
 
 __all__ = ["ConfigError", "FileDiff", "FileRun", "Finding", "Fix", "FixConflict", "LintConfig", "LintResult",
-           "LintRun", "RULES", "Rule", "Unreadable", "apply_fixes", "lint_file", "lint_paths", "lint_scene",
+           "LintRun", "RULES", "Rule", "Skipped", "Unreadable", "apply_fixes", "lint_file", "lint_paths", "lint_scene",
            "lint_text", "rule"]
