@@ -336,3 +336,36 @@ def test_interrupt_stops_local_workers() -> None:
     for pid in pids:                           # the worker that ran item 0 is gone
         with pytest.raises(ProcessLookupError):
             os.kill(pid, 0)
+
+
+def _start_method_here(_: int) -> str:
+    import multiprocessing
+    return multiprocessing.get_start_method(allow_none=True) or ""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork is chosen on Linux only")
+def test_a_single_threaded_process_forks_its_workers_else_uses_a_forkserver(monkeypatch: pytest.MonkeyPatch) -> None:
+    from vrtools import executor as E
+    monkeypatch.delenv(E.START_METHOD_VAR, raising=False)
+    monkeypatch.setattr(E.threading, "active_count", lambda: 1)
+    assert E.start_method() == "fork"
+    monkeypatch.setattr(E.threading, "active_count", lambda: 3)     # e.g. a Dask client's threads
+    assert E.start_method() == "forkserver"
+    monkeypatch.setenv(E.START_METHOD_VAR, "spawn")
+    assert E.start_method() == "spawn"
+    monkeypatch.setenv(E.START_METHOD_VAR, "vfork")
+    with pytest.raises(ValueError, match="VRTOOL_START_METHOD='vfork': expected one of"):
+        LocalExecutor(2)
+
+
+@pytest.mark.parametrize("method", ["fork", "forkserver"])
+def test_both_start_methods_run_the_same_batch(method: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    import multiprocessing
+    if method not in multiprocessing.get_all_start_methods():
+        pytest.skip(f"no {method} here")
+    monkeypatch.setenv("VRTOOL_START_METHOD", method)
+    with LocalExecutor(2) as ex:
+        results = list(ex.map_tasks(_square_late, [(i, 6) for i in range(6)]))
+        assert [r.value for r in results] == [i * i for i in range(6)]
+        assert all(r.worker != "in-process" and r.worker != f"pid {os.getpid()}" for r in results)
+        assert ex._ctx.get_start_method() == method

@@ -27,6 +27,8 @@ import multiprocessing
 import os
 import pickle
 import signal
+import sys
+import threading
 import traceback
 import uuid
 from collections import deque
@@ -40,12 +42,14 @@ from .malloc import tune_malloc
 from .signals import Terminated, raise_on_termination
 
 __all__ = [
-    "ENV_VAR", "DaskExecutor", "Executor", "LocalExecutor", "SchedulerError", "Shared", "TaskError",
-    "TaskFailed", "TaskResult", "WorkerLost", "available_cores", "executor_for",
+    "ENV_VAR", "START_METHOD_VAR", "DaskExecutor", "Executor", "LocalExecutor", "SchedulerError", "Shared", "TaskError",
+    "TaskFailed", "TaskResult", "WorkerLost", "available_cores", "executor_for", "start_method",
 ]
 
 #: The environment variable naming the scheduler when no ``--scheduler`` is given.
 ENV_VAR = "VRTOOL_SCHEDULER"
+#: The environment variable that chooses how local worker processes start (see :func:`start_method`).
+START_METHOD_VAR = "VRTOOL_START_METHOD"
 
 T = TypeVar("T")
 ProgressFn = Callable[[int, int], None]
@@ -372,10 +376,28 @@ def _pool_call(fn: Callable[[Any], Any], index: int, item: Any) -> tuple[bool, A
     return ok, payload, f"pid {os.getpid()}"
 
 
+def start_method() -> str:
+    """How a local pool starts its worker processes, decided when it starts: ``fork`` on Linux
+    while this process runs one Python thread (the workers begin with every module and object
+    already here: no import, no scene compiled again; a 16-tile render on 2 workers 1.93x against
+    1.53x through a forkserver, bench/RESULTS.md), else ``forkserver`` (forking a process that runs
+    other threads can copy a lock another thread holds), ``spawn`` where there is neither.
+    ``$VRTOOL_START_METHOD`` (fork, forkserver, spawn) decides instead."""
+    methods = multiprocessing.get_all_start_methods()
+    asked = os.environ.get(START_METHOD_VAR, "").strip()
+    if asked:
+        if asked not in methods:
+            raise ValueError(f"${START_METHOD_VAR}={asked!r}: expected one of {', '.join(methods)}")
+        return asked
+    if sys.platform.startswith("linux") and "fork" in methods and threading.active_count() == 1:
+        return "fork"
+    return "forkserver" if "forkserver" in methods else "spawn"
+
+
 class LocalExecutor(_Base):
     """Tasks in ``jobs`` local worker processes (all cores by default), started on first use
-    through a forkserver (spawn where there is none) and reused by later batches; ``jobs=1`` runs
-    every task in this process, one after the other, with no pool and no copies.
+    (:func:`start_method`) and reused by later batches; ``jobs=1`` runs every task in this
+    process, one after the other, with no pool and no copies.
 
     A worker process that dies breaks the whole pool (``concurrent.futures`` ends every task in
     flight): the pool is started again, the tasks that had not started yet are sent again as
@@ -392,8 +414,8 @@ class LocalExecutor(_Base):
         if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
             raise ValueError(f"jobs must be a whole number >= 1: got {jobs!r}")
         self.jobs = jobs
-        methods = multiprocessing.get_all_start_methods()
-        self._ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+        start_method()                          # a bad $VRTOOL_START_METHOD: say so now
+        self._ctx: Any = None                   # the pool's multiprocessing context (start_method, at its start)
         self._shared: dict[str, Any] = {}
         self._pool: ProcessPoolExecutor | None = None
         self._pool_tokens: frozenset[str] = frozenset()
@@ -455,6 +477,7 @@ class LocalExecutor(_Base):
         if self._pool is not None and self._pool_tokens != tokens:
             self._stop_pool(terminate=False)    # a new shared object: new processes receive it
         if self._pool is None:
+            self._ctx = multiprocessing.get_context(start_method())
             self._notes = self._ctx.SimpleQueue()
             self._pids, self._started = set(), set()
             self._pool = ProcessPoolExecutor(max_workers=self.jobs, mp_context=self._ctx, initializer=_pool_init,
