@@ -138,47 +138,67 @@ def render_row(spec: tuple[str | None, int | None], scene: str, tiles: int, widt
         return time.perf_counter() - t, result, where
 
 
-def workloads(args: argparse.Namespace, have_dask: bool) -> list[list[str]]:
+def workloads(args: argparse.Namespace, specs: list[tuple[str, tuple[str | None, int | None]]],
+              anchors: dict[str, Any]) -> list[list[str]]:
+    """The batch rows for ``specs``; the first spec of the first call is the anchor (its time,
+    .vrmesh files and image are kept in ``anchors`` for later calls to compare with). Local pools
+    run before anything starts a Dask client: a pool forks its workers only while this process
+    runs one thread (vrtools.executor.start_method), as it does in ``vrtool``."""
     import filecmp
     import numpy as np
-    specs: list[tuple[str, tuple[str | None, int | None]]] = [
-        ("1 process (anchor)", ("processes", 1)), (f"{args.workers} local processes", ("processes", args.workers))]
-    if have_dask:
-        specs.append((f"Dask local:{args.workers}", (f"local:{args.workers}", None)))
     rows: list[list[str]] = []
     data = os.path.join(HERE, "_data", "scale")
+
+    def row(batch: str, name: str, took: float, anchor: float, tasks: int) -> list[str]:
+        is_anchor = name == ANCHOR
+        return [batch, name, f"{took:.2f}", f"{took / tasks * 1e3:.1f}", "" if is_anchor else f"{anchor / took:.2f}x",
+                "" if is_anchor else ">= 1.8x", "" if is_anchor else ("PASS" if anchor / took >= 1.8 else "FAIL")]
+
     if args.meshes:
         meshes = make_meshes(os.path.join(data, f"meshes_{args.mesh_triangles}"), args.meshes, args.mesh_triangles)
         anchor_out = os.path.join(data, "out_anchor")
-        anchor = None
         for name, spec in specs:
-            out = anchor_out if anchor is None else os.path.join(data, "out_row")
+            out = anchor_out if name == ANCHOR else os.path.join(data, "out_row")
             took, _ = convert_row(spec, meshes, out)
-            if anchor is None:
-                anchor = took
+            if name == ANCHOR:
+                anchors["convert"] = took
             else:
                 names = sorted(os.listdir(anchor_out))
                 _, diff, errors = filecmp.cmpfiles(anchor_out, out, names, shallow=False)
                 if diff or errors or sorted(os.listdir(out)) != names:
                     raise SystemExit(f"{name}: the .vrmesh files differ from the anchor's: {(diff + errors)[:3]}")
-            rows.append([f"convert {args.meshes} meshes ({args.mesh_triangles} tri)", name, f"{took:.2f}",
-                         f"{took / args.meshes * 1e3:.1f}", f"{anchor / took:.2f}x" if took != anchor else "",
-                         ">= 1.8x" if took != anchor else "",
-                         ("PASS" if anchor / took >= 1.8 else "FAIL") if took != anchor else ""])
+            rows.append(row(f"convert {args.meshes} meshes ({args.mesh_triangles} tri)", name, took,
+                            anchors["convert"], args.meshes))
     if args.tiles:
         scene = os.path.join(os.path.dirname(HERE), "fixtures", "render", "cornell.vrscene")
-        anchor, image = None, None
         for name, spec in specs:
             took, result, _ = render_row(spec, scene, args.tiles, args.render_width, args.render_spp)
-            if anchor is None:
-                anchor, image = took, result.image
-            elif not np.array_equal(result.image, image):
+            if name == ANCHOR:
+                anchors["render"], anchors["image"] = took, result.image
+            elif not np.array_equal(result.image, anchors["image"]):
                 raise SystemExit(f"{name}: the tiled image differs from the anchor's")
-            rows.append([f"render {args.tiles} tiles ({args.render_width}x{args.render_width}, {args.render_spp} spp)",
-                         name, f"{took:.2f}", f"{took / args.tiles * 1e3:.0f}",
-                         f"{anchor / took:.2f}x" if took != anchor else "", ">= 1.8x" if took != anchor else "",
-                         ("PASS" if anchor / took >= 1.8 else "FAIL") if took != anchor else ""])
+            rows.append(row(f"render {args.tiles} tiles ({args.render_width}x{args.render_width}, {args.render_spp} spp)",
+                            name, took, anchors["render"], args.tiles))
     return rows
+
+
+ANCHOR = "1 process (anchor)"
+
+
+def warm_up(args: argparse.Namespace) -> None:
+    """One small conversion and render in this process before anything is timed, so that the
+    anchor does not pay the first imports alone (the pools' workers inherit or import them too)."""
+    import tempfile
+    from vrtools.convert.batch import convert_batch
+    from vrtools.render.distributed import render_tiles
+    with executor_for("processes", 1) as ex, tempfile.TemporaryDirectory() as tmp:
+        if args.meshes:
+            mesh = make_meshes(os.path.join(HERE, "_data", "scale", f"meshes_{args.mesh_triangles}"), 1,
+                               args.mesh_triangles)
+            convert_batch(ex, mesh, tmp)
+        if args.tiles:
+            render_tiles(os.path.join(os.path.dirname(HERE), "fixtures", "render", "cornell.vrscene"), ex, 1,
+                         spp=1, width=16, height=16)
 
 
 def git_rev() -> str:
@@ -217,6 +237,12 @@ def main() -> None:
     began = time.perf_counter()
 
     have_dask = find_spec("distributed") is not None
+    anchors: dict[str, Any] = {}
+    warm_up(args)
+    from vrtools.executor import start_method
+    pool_start = start_method()
+    work = workloads(args, [(ANCHOR, ("processes", 1)),
+                            (f"{args.workers} local processes ({pool_start})", ("processes", args.workers))], anchors)
     specs: list[tuple[str, tuple[str | None, int | None], bool]] = [
         ("in-process (anchor)", ("processes", 1), False),
         (f"local pool, {args.workers} processes", ("processes", args.workers), False),
@@ -242,7 +268,10 @@ def main() -> None:
         inline, via = measure_shared(spec, args.shared_tasks, args.shared_mb)
         shared_rows.append([name, f"{inline:.2f}", f"{via:.2f}", f"{inline / via:.1f}x"])
 
-    work = workloads(args, have_dask)
+    if have_dask:
+        dask_work = workloads(args, [(f"Dask local:{args.workers}", (f"local:{args.workers}", None))], anchors)
+        work = [r for batch in dict.fromkeys(r[0] for r in work + dask_work)
+                for r in work + dask_work if r[0] == batch]           # grouped by batch, anchor first
     print("# Executor overhead: bench/scale.py")
     print()
     print(f"- date: {datetime.now(timezone.utc).replace(microsecond=0).isoformat()}")
