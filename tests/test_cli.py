@@ -138,8 +138,6 @@ def test_lint_fix_results_are_canonical(tmp_path: Path) -> None:
     fmt_check(f)
 
 
-@pytest.mark.xfail(strict=True, reason="writer.emit_document: deleting a block between two blank-line "
-                                       "separators leaves two blank lines (parse's edit API, not fmt)")
 def test_lint_unsafe_fix_deleting_a_block_is_canonical(tmp_path: Path) -> None:
     f = tmp_path / "s.vrscene"
     f.write_text(CANONICAL)

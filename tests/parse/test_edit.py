@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 import vrtools
+from vrtools.parse import loads
+from vrtools.parse.writer import emit_document
 from vrtools import Color, PluginRef, Transform, TypedList
 
 from ..conftest import VALID
@@ -120,3 +122,17 @@ def test_dump_refuses_to_lose_edits_in_included_files(tmp_path) -> None:
     root["box@brdf"]["color"] = Color(1, 0, 0)
     with pytest.raises(ValueError, match="unsaved edits"):
         vrtools.dump(root, tmp_path / "x.vrscene")
+
+
+@pytest.mark.parametrize("text, left", [
+    ("A a {\n}\n\nB b {\n}\n\nC c {\n}\n", "A a {\n}\n\nC c {\n}\n"),       # one blank line stays, not two
+    ("B b {\n}\n\nC c {\n}\n", "C c {\n}\n"),                                # none at the top
+    ("A a {\n}\n\nB b {\n}\n", "A a {\n}\n"),                                # none at the end
+    ("A a {\n}\nB b {\n}\nC c {\n}\n", "A a {\n}\nC c {\n}\n"),              # no blank lines: none made
+    ("A a {\n}\r\n\r\nB b {\n}\r\n\r\nC c {\n}\r\n", "A a {\n}\r\n\r\nC c {\n}\r\n"),
+    ("A a {\n}\n\n// a note\nB b {\n}\n\nC c {\n}\n", "A a {\n}\n\n// a note\n\nC c {\n}\n"),  # comments stay
+])
+def test_removing_a_block_leaves_the_layout_fmt_writes(text: str, left: str) -> None:
+    scene = loads(text)
+    scene.remove(scene["b"])
+    assert emit_document(scene.root) == left

@@ -269,12 +269,19 @@ def emit_document(doc: Document) -> str:
     skip_newline = False     # after a deleted block: the line break that ended it goes too
     pos = 0
 
+    def drop_line_break(chunk: str) -> str:
+        return chunk[2:] if chunk.startswith("\r\n") else chunk[1:] if chunk.startswith("\n") else chunk
+
     def gap(start: int, end: int) -> None:   # whitespace and comments between two nodes
         nonlocal skip_newline
         if end > start:
             chunk = text[start:end]
             if skip_newline:
-                chunk = chunk[2:] if chunk.startswith("\r\n") else chunk[1:] if chunk.startswith("\n") else chunk
+                chunk = drop_line_break(chunk)
+                # a block between two blank lines: one blank line stays, not two (nor one at the top)
+                before = _tail(out, 4)
+                if chunk.startswith(("\n", "\r\n")) and (not before.strip(" \t") or before.endswith(("\n\n", "\n\r\n"))):
+                    chunk = drop_line_break(chunk)
             out.append(chunk)
             skip_newline = False
 
@@ -292,8 +299,14 @@ def emit_document(doc: Document) -> str:
         else:
             out.append(text[item.start:item.end])
         skip_newline = False
+    ended_deleted = skip_newline         # the last node was a deleted block
     gap(pos, len(text))
     nl = _newline(doc)
+    if ended_deleted and not text[pos:].strip():   # it was the file's last block: no blank line left at the end
+        while len(out) and _tail(out, 2 * len(nl)) == nl + nl:
+            last = out.pop()
+            if len(last) > len(nl) and last.endswith(nl):
+                out.append(last[:-len(nl)])
     # what the separators depend on, kept up to date instead of re-joining the output per block
     has_content = any(piece and not piece.isspace() for piece in out)
     tail = _tail(out, 2 * len(nl))

@@ -67,7 +67,7 @@ def test_unsafe_fix_removes_the_blocks() -> None:
     assert fixed(SCENE, "VR204", unsafe=True) == (
         "Node n {\n  geometry=mesh;\n  material=mtl;\n}\n\nGeomStaticMesh mesh {\n}\n\n"
         "MtlSingleBRDF mtl {\n  brdf=brdf;\n}\n\nBRDFDiffuse brdf {\n  color_tex=tex::out_alpha;\n}\n\n"
-        "TexChecker tex {\n}\n\n\n\n\n\n")
+        "TexChecker tex {\n}\n")                       # no blank lines left where the blocks were
 
 
 def test_every_kind_of_reference_reaches() -> None:
