@@ -63,7 +63,7 @@ def cluster() -> Iterator[Any]:
     """A LocalCluster of 2 worker processes (1 thread each) on the loopback, and a client of it."""
     distributed = pytest.importorskip("distributed")
     lc = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None)
+                                  dashboard_address="127.0.0.1:0")     # never a fixed port: a user may run a cluster
     client = distributed.Client(lc, set_as_default=False)
     try:
         yield lc, client

@@ -22,20 +22,14 @@ import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, Protocol, Sequence
+from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from ..vray.mesh import MeshError
 from .pipeline import ConvertOptions, ConvertResult, convert, convert_frames_per_file, convert_nodes
+from ..tasks import TaskRunner
 
 __all__ = ["BatchItem", "ConvertJob", "JobOutcome", "absolute_job", "batch_jobs", "convert_any", "convert_batch", "convert_job",
            "missing_outputs", "remove_stale_temporaries", "run_batch"]
-
-
-class TaskRunner(Protocol):
-    """What the batch needs of an executor (:class:`vrtools.executor.Executor` has it)."""
-
-    def map_tasks(self, fn: Callable[[Any], Any], items: Iterable[Any], *, retries: int = 1,
-                  on_progress: Callable[[int, int], None] | None = None) -> Iterator[Any]: ...
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ import difflib
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, Mapping, Protocol, Union
+from typing import Callable, Iterable, Mapping, Union
 
 from ..diagnostics import Diagnostic, Severity, SourceLoc
 from ..parse.errors import VrsceneError
@@ -29,6 +29,7 @@ from .config import ConfigResolver, LintConfig, Patterns
 from ..parse.scene import load
 from .engine import LintResult, lint_file, lint_scene, plan_fixes
 from .rule import RULES, Fix, Rule
+from ..tasks import TaskRunner
 
 EXIT_OK, EXIT_FINDINGS, EXIT_INPUT = 0, 1, 2
 _RANK = {Severity.INFO: 0, Severity.WARNING: 1, Severity.ERROR: 2}
@@ -383,13 +384,6 @@ def worth_a_pool(files: Iterable[PathArg], min_bytes: int = POOL_MIN_BYTES) -> b
         except OSError:
             pass
     return count > 1 and total >= min_bytes
-
-
-class TaskRunner(Protocol):
-    """What :func:`lint_paths` needs of an executor (:class:`vrtools.executor.Executor` has it)."""
-
-    def map_tasks(self, fn: Callable[[Any], Any], items: Iterable[Any], *, retries: int = 1,
-                  on_progress: Callable[[int, int], None] | None = None) -> Iterator[Any]: ...
 
 
 @dataclass(frozen=True)

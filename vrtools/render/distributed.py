@@ -30,7 +30,7 @@ import uuid
 from collections import OrderedDict
 from dataclasses import dataclass, replace
 from time import perf_counter
-from typing import Any, Callable, Iterable, Iterator, Protocol, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 from . import (RenderResult, RenderSummary, TileResult, merge_tiles, render_region, render_scene, render_tile,
                resolve_sampling)
@@ -38,26 +38,13 @@ from .codes import Warnings
 from .compile import CompiledScene, compile_scene
 from .output import write_outputs
 from .sampling import command_line, refuse_endless, scene_sampling
+from ..tasks import TaskRunner
 
 __all__ = ["CACHE_SIZE", "FrameResult", "RenderSpec", "TaskRunner", "TileFailed", "TileWork", "frame_path",
            "frame_task", "parse_frames", "render_frames", "render_tiles", "split_tiles", "tile_task"]
 
 Box = tuple[int, int, int, int]
 ProgressFn = Callable[[int, int], None]
-
-
-class TaskRunner(Protocol):
-    """What these renders need of an executor (:class:`vrtools.executor.Executor` provides it)."""
-
-    @property
-    def slots(self) -> int: ...
-
-    def describe(self) -> str: ...
-
-    def shared(self, obj: Any) -> Any: ...
-
-    def map_tasks(self, fn: Callable[[Any], Any], items: Iterable[Any], *, retries: int = 1,
-                  on_progress: ProgressFn | None = None) -> Iterator[Any]: ...
 
 
 # ---------------------------------------------------------------------------------------- tiles

@@ -1,0 +1,39 @@
+"""What a feature's batch needs of an executor (:class:`TaskRunner`), in a leaf module so that
+convert, lint and render can name it without importing :mod:`vrtools.executor` (the CLI hands
+them one; :class:`vrtools.executor.LocalExecutor` and ``DaskExecutor`` provide it)."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Iterable, Iterator, Protocol
+
+ProgressFn = Callable[[int, int], None]
+"""``on_progress(done, total)``, called after each task finishes."""
+
+
+class TaskRunner(Protocol):
+    """Runs module-level ``fn(item)`` for every item as its own task (see
+    :meth:`vrtools.executor.Executor.map_tasks`: results in input order, a failed task reported on
+    its own, a task whose worker died run again up to ``retries`` times)."""
+
+    @property
+    def slots(self) -> int:
+        """How many tasks can run at once."""
+        ...
+
+    @property
+    def shares_folder(self) -> bool:
+        """Whether the tasks run in this process's working folder (else: send absolute paths)."""
+        ...
+
+    def describe(self) -> str:
+        """One line for the user: where the tasks run."""
+        ...
+
+    def shared(self, obj: Any) -> Any:
+        """A handle sending ``obj`` once per worker rather than once per task."""
+        ...
+
+    def map_tasks(self, fn: Callable[[Any], Any], items: Iterable[Any], *, retries: int = 1,
+                  on_progress: ProgressFn | None = None) -> Iterator[Any]:
+        """One result per item, in input order (``vrtools.executor.TaskResult``)."""
+        ...
