@@ -782,6 +782,9 @@ def convert(paths: tuple[str, ...], info_only: bool, up: str | None, source_up: 
     if not inputs:
         raise click.UsageError("no mesh files among the inputs")
     if not _is_output_folder(out, len(inputs)):
+        if (scheduler is not None or jobs is not None) and not quiet and not as_json:
+            click.echo("vrtool: note: --jobs and --scheduler apply to batches (an OUT/ folder); one conversion "
+                       "runs in this process", err=True)
         results = _convert_one((inputs, out, options, quiet))    # one conversion: its error is the command's
         if as_json:
             click.echo(dumps_json({"results": [r.to_dict() for r in results], "errors": [], "retried": []}))

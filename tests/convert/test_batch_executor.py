@@ -369,3 +369,11 @@ def test_a_remote_clusters_workers_get_absolute_paths(tmp_path: Path, monkeypatc
     assert all(item.ok for item in items) and not missing_outputs(items)
     with LocalExecutor(1) as ex:                     # a local one keeps the paths as given
         assert convert_batch(ex, ["in/box.obj"], "out")[0].job.output == os.path.join("out", "box.vrmesh")
+
+
+def test_one_conversion_says_jobs_and_scheduler_do_not_apply(tmp_path: Path) -> None:
+    trimesh.creation.box().export(tmp_path / "box.obj")
+    code, _, err = run_vrtool("convert", tmp_path / "box.obj", tmp_path / "box.vrmesh", "--scheduler", "local:2")
+    assert code == 0 and "--jobs and --scheduler apply to batches" in err and (tmp_path / "box.vrmesh").exists()
+    code, _, err = run_vrtool("convert", tmp_path / "box.obj", tmp_path / "b2.vrmesh")
+    assert code == 0 and "apply to batches" not in err
