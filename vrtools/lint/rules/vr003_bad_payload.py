@@ -17,14 +17,27 @@ from typing import Iterator
 
 from ...diagnostics import Severity
 from ...parse.errors import VrsceneError
+from ...parse.syntax import VCall, VName, VNumber, VString
 from ..context import LintContext
 from ..rule import Finding, rule
+
+#: Values whose decoding cannot fail once the parser has read them (numbers, strings, references,
+#: and the fixed-arity calls of numbers): VR003 leaves them alone instead of decoding every Color of
+#: a scene (on 20,000 one-Color plugins it was 1.64 of the lint's 1.73 s).
+_PLAIN_CALLS = frozenset({"Color", "AColor", "Vector", "Matrix", "Transform"})
+
+
+def _cannot_fail(node: object) -> bool:
+    kind = type(node)
+    return kind is VNumber or kind is VString or kind is VName or (kind is VCall and node.name in _PLAIN_CALLS)  # type: ignore[attr-defined]
 
 
 @rule("VR003", "bad-payload", Severity.ERROR, "a hex, ZIPB or ZIPC list does not decode", needs_geometry=True)
 def check(ctx: LintContext) -> Iterator[Finding]:
     for plugin in ctx.plugins():
         for entry in plugin.entries():
+            if _cannot_fail(entry.param.value):
+                continue
             try:
                 ctx.scene.decode(entry)
             except VrsceneError as err:
