@@ -194,7 +194,7 @@ def _area2(flat, tris):
     return ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
 
 
-@pytest.mark.parametrize("wobble, lobes", [(0.0, 0), (0.3, 7)])
+@pytest.mark.parametrize("wobble, lobes", [(0.0, 0), (0.3, 7), (0.5, 50), (0.6, 200)])
 def test_a_big_polygon_is_cut_into_small_pieces_before_ear_clipping(wobble, lobes):
     """The work is counted, not timed: ear clipping is quadratic in a piece's corners, and the
     pieces' squares add up to O(n * LARGE_POLYGON), not O(n^2) (bench/convert.py --polygon times it)."""

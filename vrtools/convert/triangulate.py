@@ -157,6 +157,35 @@ def _candidates(p: np.ndarray):
             w2 = (s + span - w // 2 + np.arange(w)) % m
             yield int(w1[np.argmin(dist[w1])]), int(w2[np.argmin(dist[w2])])
             yield s, (s + span) % m
+    # the bottoms of the notches (the sharpest reflex corner of each run of reflex corners) see
+    # each other across a star-shaped or comb-like piece whose centre lies outside it
+    bottoms = _notch_bottoms(p)
+    if bottoms.size >= 2:
+        for span in (m // 2, m // 4, m // 8):
+            for k in range(_TRIES // 6):
+                i = int(bottoms[(k * bottoms.size) // (_TRIES // 6)])
+                at = int(np.searchsorted(bottoms, (i + span) % m))
+                yield i, int(bottoms[at % bottoms.size])
+
+
+def _notch_bottoms(p: np.ndarray) -> np.ndarray:
+    """Indices (ascending) of the sharpest reflex corner of each run of consecutive reflex corners
+    of the counter-clockwise ring ``p``: the bottoms of its notches."""
+    prev, nxt = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
+    a, b = p - prev, nxt - p
+    norm = np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1)
+    turn = (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) / np.where(norm > 0, norm, 1.0)   # sine of the turn
+    reflex = turn < 0
+    if not reflex.any() or reflex.all():
+        return np.zeros(0, np.int64)
+    start = int(np.flatnonzero(~reflex)[0])                  # walk the ring from a convex corner
+    order = (start + np.arange(len(p))) % len(p)
+    r = reflex[order]
+    run = np.cumsum(np.diff(np.concatenate([[0], r.astype(np.int8)])) == 1)  # run number of each corner
+    ids, where = run[r], order[r]
+    sharp = np.lexsort((turn[where], ids))                   # by run, sharpest first
+    first = np.concatenate([[True], ids[sharp][1:] != ids[sharp][:-1]])
+    return np.sort(where[sharp][first])
 
 
 def split_triangulate(flat: np.ndarray, pieces: list[int] | None = None) -> np.ndarray:
