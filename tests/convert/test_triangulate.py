@@ -184,8 +184,10 @@ def test_polygon_with_a_hole(hole_winding: int) -> None:
 
 
 def _ring(n: int, wobble: float = 0.0, lobes: int = 0):
+    """A ring of n corners: a circle, a star of ``lobes`` lobes, or (lobes -1) a random radius
+    in [1, 1 + wobble] at every corner (each corner a spike or a notch)."""
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    r = 1 + wobble * np.sin(lobes * t)
+    r = 1 + wobble * (np.random.default_rng(0).random(n) if lobes == -1 else np.sin(lobes * t))
     return np.stack([r * np.cos(t), r * np.sin(t)], axis=1)
 
 
@@ -194,7 +196,7 @@ def _area2(flat, tris):
     return ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
 
 
-@pytest.mark.parametrize("wobble, lobes", [(0.0, 0), (0.3, 7), (0.5, 50), (0.6, 200)])
+@pytest.mark.parametrize("wobble, lobes", [(0.0, 0), (0.3, 7), (0.5, 50), (0.6, 200), (0.5, -1)])
 def test_a_big_polygon_is_cut_into_small_pieces_before_ear_clipping(wobble, lobes):
     """The work is counted, not timed: ear clipping is quadratic in a piece's corners, and the
     pieces' squares add up to O(n * LARGE_POLYGON), not O(n^2) (bench/convert.py --polygon times it)."""

@@ -140,23 +140,26 @@ def _is_diagonal(p: np.ndarray, i: int, j: int) -> bool:
     return not hit.any()
 
 
-def _candidates(p: np.ndarray):
+def _candidates(p: np.ndarray, origin: np.ndarray | None = None):
     """Corner pairs to try as cuts, best bets first: about half the ring apart, then a third, a
     quarter, ... (a less even cut still shrinks the piece). Of each span, first the corners nearest
-    the piece's centre in two windows that far apart (they see the most of a star-shaped or jagged
-    piece), then the evenly spaced pair."""
+    the whole polygon's centre (``origin``) in two windows that far apart: they see the most of a
+    star-shaped or jagged ring, and still do in its pieces, wedges whose own centre is off the
+    star's kernel; then those nearest the piece's own centre, then the evenly spaced pair."""
     m = len(p)
     yield 0, m // 2                                   # a convex piece: the first try is right
-    centre = p.mean(axis=0)
-    dist = np.einsum("ij,ij->i", p - centre, p - centre)
-    for span in (m // 2, m // 3, m // 4, m // 8, m // 16):
-        w = max(2, span // 2)
-        for k in range(_TRIES // 4):
-            s = (k * m) // (_TRIES // 4)
-            w1 = (s - w // 2 + np.arange(w)) % m
-            w2 = (s + span - w // 2 + np.arange(w)) % m
-            yield int(w1[np.argmin(dist[w1])]), int(w2[np.argmin(dist[w2])])
-            yield s, (s + span) % m
+    centres = ([np.asarray(origin, np.float64)] if origin is not None else []) + [p.mean(axis=0)]
+    for n_centre, centre in enumerate(centres):
+        dist = np.einsum("ij,ij->i", p - centre, p - centre)
+        for span in (m // 2, m // 3, m // 4, m // 8, m // 16):
+            w = max(2, span // 2)
+            for k in range(_TRIES // 4):
+                s = (k * m) // (_TRIES // 4)
+                w1 = (s - w // 2 + np.arange(w)) % m
+                w2 = (s + span - w // 2 + np.arange(w)) % m
+                yield int(w1[np.argmin(dist[w1])]), int(w2[np.argmin(dist[w2])])
+                if n_centre == len(centres) - 1:
+                    yield s, (s + span) % m
     # the bottoms of the notches (the sharpest reflex corner of each run of reflex corners) see
     # each other across a star-shaped or comb-like piece whose centre lies outside it
     bottoms = _notch_bottoms(p)
@@ -198,6 +201,7 @@ def split_triangulate(flat: np.ndarray, pieces: list[int] | None = None) -> np.n
     import mapbox_earcut
     flat = np.asarray(flat, dtype=np.float64)
     n = len(flat)
+    origin = flat.mean(axis=0)          # the whole ring's centre: a reference for its pieces' cuts
     ring = np.arange(n, dtype=np.int64)
     if float(_orient(flat[0], flat[1:-1], flat[2:]).sum()) < 0:     # make it counter-clockwise
         ring = ring[::-1].copy()
@@ -209,7 +213,7 @@ def split_triangulate(flat: np.ndarray, pieces: list[int] | None = None) -> np.n
         cut = None
         if m > LARGE_POLYGON:
             p = flat[idx]
-            for i, j in _candidates(p):
+            for i, j in _candidates(p, origin):
                 i, j = min(i, j), max(i, j)
                 if j - i < 2 or j - i > m - 2:
                     continue
