@@ -269,21 +269,34 @@ def render_tile(cs: CompiledScene, tile: tuple[int, int, int, int], seed: int = 
     bit for bit those of the whole image's render at the same seed (unless a time limit stops it),
     so tiles can be rendered anywhere (``vrtools.executor``) and put together."""
     smp = resolve_sampling(cs, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, min_spp=min_spp)
-    x0, y0, x1, y1 = box = render_region(cs, tile)
     with quiet_numpy():
-        runner = _runner(cs, smp, (x1 - x0) * (y1 - y0), jobs, seed, max_depth, True)
-        try:
-            film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, None, perf_counter())
-        finally:
-            runner.close()   # type: ignore[attr-defined]
-        th, tw = y1 - y0, x1 - x0
-        scale = (cs.exposure * cs.camera.pixel_weight()[..., None])[y0:y1, x0:x1]
-        img = film.mean() * scale
-        var = film.variance() * scale * scale
-        aovs = finish_aovs(aov_sum, film.n, tw, th, scale)
-        bad = zero_nonfinite({"beauty": img, "variance": var, **aovs}, allow_inf={"depth": aovs["alpha"] >= 0})
-    return TileResult((x0, y0, x1, y1), img, var, film.n.reshape(th, tw), aovs, passes, stopped, stats.paths,
+        tile_result, _ = _trace_tile(cs, smp, render_region(cs, tile), seed, jobs=jobs, max_depth=max_depth, ld=True,
+                                     progress=None, t_start=perf_counter())
+    return tile_result
+
+
+def _trace_tile(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], seed: int, *, jobs: int,
+                max_depth: int, ld: bool, progress: RenderProgress | None,
+                t_start: float) -> tuple[TileResult, int]:
+    """The pixels of ``box`` traced (the render loop, :func:`_sample`) and finished as a
+    :class:`TileResult` (exposure and vignetting applied, values that are not finite zeroed and
+    counted), and the number of processes that traced them."""
+    x0, y0, x1, y1 = box
+    runner = _runner(cs, smp, (x1 - x0) * (y1 - y0), jobs, seed, max_depth, ld)
+    try:
+        film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, progress, t_start)
+    finally:
+        runner.close()   # type: ignore[attr-defined]
+    th, tw = y1 - y0, x1 - x0
+    scale = (cs.exposure * cs.camera.pixel_weight()[..., None])[y0:y1, x0:x1]   # physical exposure, vignetting
+    img = film.mean() * scale
+    var = film.variance() * scale * scale
+    aovs = finish_aovs(aov_sum, film.n, tw, th, scale)
+    bad = zero_nonfinite({"beauty": img, "variance": var, **aovs},
+                         allow_inf={"depth": aovs["alpha"] >= 0})      # depth: inf means nothing hit
+    tile = TileResult(box, img, var, film.n.reshape(th, tw), aovs, passes, stopped, stats.paths,
                       runner.rays, stats.nonfinite + sum(bad.values()), bad)   # type: ignore[attr-defined]
+    return tile, getattr(runner, "jobs", 1)
 
 
 def _clamped_warning(counts: dict[str, int]) -> Diagnostic:
@@ -358,42 +371,17 @@ def merge_tiles(cs: CompiledScene, tiles: Sequence[TileResult], *, sampling: Sam
 def _render(cs: CompiledScene, *, spp: int | None, time_limit: float | None, noise_threshold: float | None,
             region: tuple[int, int, int, int] | None, seed: int, progress: RenderProgress | None, max_depth: int,
             min_spp: int | None, jobs: int, ld: bool) -> RenderResult:
+    """The whole region as one tile, put in the image as :func:`merge_tiles` puts any tiling."""
     t_start = perf_counter()
     smp = resolve_sampling(cs, spp=spp, time_limit=time_limit, noise_threshold=noise_threshold, min_spp=min_spp)
-    w, h = cs.width, cs.height
-    x0, y0, x1, y1 = box = render_region(cs, region)
-    runner = _runner(cs, smp, (x1 - x0) * (y1 - y0), jobs, seed, max_depth, ld)
-    try:
-        film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, progress, t_start)
-    finally:
-        runner.close()   # type: ignore[attr-defined]
-    rays = runner.rays   # type: ignore[attr-defined]
-    elapsed = perf_counter() - t_start
-    th, tw = y1 - y0, x1 - x0
-    scale_full = cs.exposure * cs.camera.pixel_weight()[..., None]   # physical exposure, vignetting
-    scale = scale_full[y0:y1, x0:x1]
-    img = np.zeros((h, w, 3))
-    variance = np.zeros((h, w, 3))
-    n_map = np.zeros((h, w), np.int64)
-    img[y0:y1, x0:x1] = film.mean() * scale
-    variance[y0:y1, x0:x1] = film.variance() * scale * scale
-    n_map[y0:y1, x0:x1] = film.n.reshape(th, tw)
-    tile_aovs = finish_aovs(aov_sum, film.n, tw, th, scale)
-    aovs = {}
-    for key, a in tile_aovs.items():
-        full = np.full((h, w, a.shape[2]), np.inf if key == "depth" else 0.0)
-        full[y0:y1, x0:x1] = a
-        aovs[key] = full
-    counts = zero_nonfinite({"beauty": img, "variance": variance, **aovs},
-                            allow_inf={"depth": aovs["alpha"] >= 0})      # depth: inf means nothing hit
-    summary = _summary(cs, smp, box, img, passes=passes, stopped=stopped, mean_spp=float(film.n.mean()), rays=rays,
-                       nonfinite=stats.nonfinite + sum(counts.values()), elapsed=elapsed, seed=seed,
-                       jobs=getattr(runner, "jobs", 1))
-    if counts:
-        summary.warnings.append(_clamped_warning(counts))
+    box = render_region(cs, region)
+    tile, traced_by = _trace_tile(cs, smp, box, seed, jobs=jobs, max_depth=max_depth, ld=ld, progress=progress,
+                                  t_start=t_start)
+    elapsed = perf_counter() - t_start      # the render loop's time, as before the image is put together
+    res = merge_tiles(cs, [tile], sampling=smp, seed=seed, region=box, time_s=elapsed, jobs=traced_by)
     if progress is not None:
-        progress("done", 1.0, f"{passes} spp, {summary.mrays_per_s:.2f} Mrays/s")
-    return RenderResult(img, variance, n_map, summary, cs, aovs)
+        progress("done", 1.0, f"{tile.passes} spp, {res.summary.mrays_per_s:.2f} Mrays/s")
+    return res
 
 
 def _progress(passes: int, spp: int | None, time_limit: float | None, noise_threshold: float | None,
