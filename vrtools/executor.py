@@ -40,6 +40,7 @@ from typing import Any, Callable, Generic, Iterable, Iterator, Protocol, TypeVar
 
 from .malloc import tune_malloc
 from .signals import Terminated, raise_on_termination
+from .tasks import ProgressFn
 
 __all__ = [
     "ENV_VAR", "START_METHOD_VAR", "DaskExecutor", "Executor", "LocalExecutor", "SchedulerError", "Shared", "TaskError",
@@ -52,9 +53,6 @@ ENV_VAR = "VRTOOL_SCHEDULER"
 START_METHOD_VAR = "VRTOOL_START_METHOD"
 
 T = TypeVar("T")
-ProgressFn = Callable[[int, int], None]
-"""``on_progress(done, total)``: called in the caller's thread after each task finishes (in
-completion order, ``done`` rising by one up to ``total``)."""
 
 
 # ----------------------------------------------------------------------------------------------

@@ -7,7 +7,8 @@ from __future__ import annotations
 from typing import Any, Callable, Iterable, Iterator, Protocol
 
 ProgressFn = Callable[[int, int], None]
-"""``on_progress(done, total)``, called after each task finishes."""
+"""``on_progress(done, total)``: called in the caller's thread after each task finishes (in
+completion order, ``done`` rising by one up to ``total``)."""
 
 
 class TaskRunner(Protocol):
@@ -37,3 +38,12 @@ class TaskRunner(Protocol):
                   on_progress: ProgressFn | None = None) -> Iterator[Any]:
         """One result per item, in input order (``vrtools.executor.TaskResult``)."""
         ...
+
+
+def failure_reason(error: Any, done: str, doing: str) -> str:
+    """Why a task failed, for the user (``error``: a ``vrtools.executor.TaskError``): ``not {done}: ...``
+    when its worker process died on every attempt, else an internal error to report (the task
+    raised what a bad input does not: a bug), e.g. ``failure_reason(err, "linted", "linting")``."""
+    if getattr(error, "worker_lost", False):
+        return f"not {done}: {error.message}"
+    return f"internal error while {doing} it: {error} (please report it)"

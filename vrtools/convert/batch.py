@@ -26,7 +26,7 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from ..vray.mesh import MeshError
 from .pipeline import ConvertOptions, ConvertResult, convert, convert_frames_per_file, convert_nodes
-from ..tasks import TaskRunner
+from ..tasks import TaskRunner, failure_reason
 
 __all__ = ["BatchItem", "ConvertJob", "JobOutcome", "absolute_job", "batch_jobs", "convert_any", "convert_batch", "convert_job",
            "missing_outputs", "remove_stale_temporaries", "run_batch"]
@@ -131,9 +131,7 @@ def _failure(job: ConvertJob, error: Any) -> str:
     """The message of a job whose task failed (``error``: a ``TaskError``): its worker died on
     every attempt, or the task raised what a bad input does not (a bug)."""
     where = job.inputs[0] if job.inputs else job.output
-    if getattr(error, "worker_lost", False):
-        return f"{where}: not converted: {error.message}"
-    return f"{where}: internal error while converting it: {error} (please report it)"
+    return f"{where}: {failure_reason(error, 'converted', 'converting')}"
 
 
 def run_batch(executor: TaskRunner, jobs: Sequence[ConvertJob], *, retries: int = 1,

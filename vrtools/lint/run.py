@@ -29,7 +29,7 @@ from .config import ConfigResolver, LintConfig, Patterns
 from ..parse.scene import load
 from .engine import LintResult, lint_file, lint_scene, plan_fixes
 from .rule import RULES, Fix, Rule
-from ..tasks import TaskRunner
+from ..tasks import TaskRunner, failure_reason
 
 EXIT_OK, EXIT_FINDINGS, EXIT_INPUT = 0, 1, 2
 _RANK = {Severity.INFO: 0, Severity.WARNING: 1, Severity.ERROR: 2}
@@ -480,11 +480,7 @@ def _lint_on(executor: TaskRunner, inputs: list[str], configs: dict[str, LintCon
             out.append(r.value)
             continue
         path = r.item.path
-        if getattr(r.error, "worker_lost", False):
-            message = f"not linted: {r.error.message}"
-        else:
-            message = f"internal error while linting it: {r.error} (please report it)"
-        out.append(FileLint(path, None, error=VrsceneError(message, path)))
+        out.append(FileLint(path, None, error=VrsceneError(failure_reason(r.error, "linted", "linting"), path)))
     return out
 
 

@@ -38,13 +38,12 @@ from .codes import Warnings
 from .compile import CompiledScene, compile_scene
 from .output import write_outputs
 from .sampling import command_line, refuse_endless, scene_sampling
-from ..tasks import TaskRunner
+from ..tasks import ProgressFn, TaskRunner
 
 __all__ = ["CACHE_SIZE", "FrameResult", "RenderSpec", "TaskRunner", "TileFailed", "TileWork", "frame_path",
            "frame_task", "parse_frames", "render_frames", "render_tiles", "split_tiles", "tile_task"]
 
 Box = tuple[int, int, int, int]
-ProgressFn = Callable[[int, int], None]
 
 
 # ---------------------------------------------------------------------------------------- tiles
