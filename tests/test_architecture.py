@@ -12,7 +12,7 @@ from .conftest import REPO
 PACKAGE = REPO / "vrtools"
 
 #: layer -> the layers it may import (itself included). Modules not named here are shared leaves
-#: (version, progress, signals, _fsutil, malloc, tasks) that import nothing of vrtools but each other.
+#: (version, progress, signals, _fsutil, malloc, tasks, collector) that import nothing of vrtools but each other.
 ALLOWED: dict[str, set[str]] = {
     "diagnostics": {"diagnostics"},
     "parse": {"parse", "diagnostics", "leaf"},
@@ -29,7 +29,7 @@ ALLOWED: dict[str, set[str]] = {
     "package": {"parse", "diagnostics", "schema", "leaf"},     # vrtools/__init__.py: the public face
     "leaf": {"leaf"},
 }
-LEAVES = {"version", "progress", "signals", "_fsutil", "malloc", "tasks"}
+LEAVES = {"version", "progress", "signals", "_fsutil", "malloc", "tasks", "collector"}
 
 
 def layer(module: str) -> str:

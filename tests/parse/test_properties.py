@@ -282,7 +282,9 @@ def text_list_value(draw: Any, nls: tuple[str, ...], sloppy: bool = False) -> tu
     number = draw(st.sampled_from([numbers(sloppy), SMALL_INTS, float_literal()]))
     if kind == "ListFloat":
         nums = [draw(number) for _ in range(n)]
-        return _call(draw, nls, kind, nums), None if sloppy else np.array([float(x) for x in nums], dtype=np.float32)
+        with np.errstate(over="ignore"):   # a literal beyond float32 reads as inf, as in the library
+            expected = None if sloppy else np.array([float(x) for x in nums], dtype=np.float32)
+        return _call(draw, nls, kind, nums), expected
     if kind == "ListString":
         items = [draw(string_literal()) for _ in range(n)]
         return _call(draw, nls, kind, [t for t, _ in items]), [v for _, v in items]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..collector import collector_paused
 from ..diagnostics import Diagnostic
 from ..parse.scene import Scene, load
 from . import rules as _rules  # noqa: F401  (registers every rule)
@@ -39,13 +40,14 @@ def lint_scene(scene: Scene, config: LintConfig | None = None, path: str | None 
     rules = config.rules_for(path)
     ctx = LintContext(scene, standalone=config.standalone)
     diags: list[Diagnostic] = []
-    for r in rules:
-        if r.code == UNUSED_SUPPRESSION:
-            continue
-        ctx.options = config.options_of(r)
-        for f in r.check(ctx):
-            diags.append(Diagnostic(r.code, r.name, config.severity_of(r, f.severity), f.message, f.loc,
-                                    f.pointer, f.fix))
+    with collector_paused():   # the rules read (and keep) a few objects per plugin: nothing to collect
+        for r in rules:
+            if r.code == UNUSED_SUPPRESSION:
+                continue
+            ctx.options = config.options_of(r)
+            for f in r.check(ctx):
+                diags.append(Diagnostic(r.code, r.name, config.severity_of(r, f.severity), f.message, f.loc,
+                                        f.pointer, f.fix))
     suppressions = {doc.path or "": parse_suppressions(doc) for doc in scene.documents}
     kept = apply_suppressions(diags, suppressions)
     unused = RULES.get(UNUSED_SUPPRESSION)

@@ -18,10 +18,10 @@ any file), whose recovering read stops at its first error.
 from __future__ import annotations
 
 import difflib
-import gc
 import re
 import sys
 
+from ..collector import collector_paused
 from . import codecs
 from . import syntax as _syntax
 from .errors import VrsceneError, quote, short
@@ -169,18 +169,12 @@ class _Reader:
         the whitespace between them; the cyclic garbage collector, which would walk those objects
         over and over while millions of them are made, is paused meanwhile (nothing here makes
         garbage cycles)."""
-        paused = gc.isenabled()
-        if paused:
-            gc.disable()
-        try:
+        with collector_paused():
             try:
                 return self._document()
             except _Abandon:
                 self.doc.nodes.append(Broken(self.top, self.n, self.errors[-1].message))
                 return self.doc
-        finally:
-            if paused:
-                gc.enable()
 
     def _document(self) -> Document:
         text, nodes, n, doc = self.text, self.doc.nodes, self.n, self.doc

@@ -14,7 +14,6 @@ as one transaction.
 
 from __future__ import annotations
 
-import gc
 import os
 import stat
 from collections.abc import Iterator, Mapping
@@ -23,6 +22,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..collector import collector_paused
 from .._fsutil import WriteError, not_a_regular_file, write_files
 from ..diagnostics import SourceLoc
 from . import codecs
@@ -30,11 +30,13 @@ from .decode import DecodeBudget, Decoder, default_budget, element_count, refere
 from .errors import VrsceneError
 from .names import PluginBase, check_include_path, check_reference_name, check_type_name
 from .parser import parse_document
-from .syntax import Block, Document, Include, Param, VName, VNode, VNumber, VString
+from .syntax import Block, Document, Include, Param, VCall, VName, VNode, VNumber, VString
 from .values import Interpolated
 from .writer import emit_document, format_param, param_text, source_include_path
 
 _MISSING = object()
+#: calls that decode to a small colour or vector, whose constructor checks its own float32 overflow
+_SMALL_TUPLES = frozenset(("Color", "AColor", "Vector"))
 
 
 @dataclass(slots=True)
@@ -543,8 +545,8 @@ class Scene:
             if dec is None:
                 dec = self._decoders[id(doc)] = Decoder(doc, self.max_payload_bytes, self.decode_budget)
             kind = type(node)
-            if kind is VNumber or kind is VString or kind is VName:
-                p.decoded = dec.value(node)   # plain Python values: no NumPy, nothing to overflow
+            if kind is VNumber or kind is VString or kind is VName or kind is VCall and node.name in _SMALL_TUPLES:
+                p.decoded = dec.value(node)   # plain values, or a colour/vector that checks its own overflow
             else:
                 with np.errstate(over="ignore"):  # 1e999 reads as inf, as in V-Ray; lint reports it
                     p.decoded = dec.value(node)  # type: ignore[arg-type]
@@ -736,10 +738,7 @@ class _Loader:
             self.loaded.add(real)
         strict = not self.recover
         blocks: list[Block] = []
-        paused = gc.isenabled()   # as in the reader: a plugin per block, no garbage cycles made
-        if paused:
-            gc.disable()
-        try:
+        with collector_paused():   # as in the reader: a plugin per block, no garbage cycles made
             for item in doc.nodes:
                 kind = type(item)
                 if kind is Block:
@@ -749,9 +748,6 @@ class _Loader:
                     blocks = []
                     self.include(doc, item, display, stack + ((real,) if real else ()))  # type: ignore[arg-type]
             self.scene._register_all(doc, blocks, strict)
-        finally:
-            if paused:
-                gc.enable()
 
     def include(self, doc: Document, node: Include, display: str | None, stack: tuple[str, ...]) -> None:
         info = IncludeInfo(doc, node, None, False)
