@@ -14,8 +14,8 @@ from typing import Any, Iterator
 
 import pytest
 
-from vrtools.executor import (ENV_VAR, DaskExecutor, Executor, LocalExecutor, SchedulerError, TaskFailed,
-                              executor_for)
+from vrtools.executor import (CHUNKS_PER_SLOT, ENV_VAR, MAX_CHUNK, DaskExecutor, Executor, LocalExecutor, SchedulerError,
+                              TaskFailed, chunk_sizes, executor_for)
 
 HAVE_DASK = find_spec("distributed") is not None
 needs_dask = pytest.mark.skipif(not HAVE_DASK, reason="distributed is not installed (pip install 'vrtools[dask]')")
@@ -298,6 +298,78 @@ def test_no_retries_means_one_start(tcp: DaskExecutor, tmp_path: Path) -> None:
     assert "died, on its only attempt" in bad.error.message
     assert results[1].value == 4
     tcp.client.wait_for_workers(2, timeout=30)
+
+
+# ---- a Dask batch cut into chunks ------------------------------------------------------------
+
+@pytest.mark.parametrize("total, slots", [(1, 2), (7, 2), (40, 2), (200, 2), (1000, 100), (5, 1)])
+def test_chunks_cover_the_batch_largest_first(total: int, slots: int) -> None:
+    sizes = chunk_sizes(total, slots, max_attempts=2)
+    assert sum(sizes) == total and all(s >= 1 for s in sizes)
+    assert sizes == sorted(sizes, reverse=True)                    # large first, single items last
+    assert sizes[0] == min(MAX_CHUNK, max(1, total // (slots * CHUNKS_PER_SLOT)))
+    assert sizes[-1] == 1
+    if total >= slots * CHUNKS_PER_SLOT * MAX_CHUNK * 2:
+        assert len(sizes) < total / 4                              # the per-task cost is paid per chunk
+
+
+def test_no_chunks_without_a_retry() -> None:
+    """With one attempt a lost chunk would leave its other items none: every item is its own task."""
+    assert chunk_sizes(200, 2, max_attempts=1) == [1] * 200
+
+
+def _task_count(ex: DaskExecutor, fn: Any, items: list[Any], **options: Any) -> tuple[list[Any], int]:
+    from distributed import get_task_stream
+    with get_task_stream(client=ex.client) as stream:
+        results = list(ex.map_tasks(fn, items, **options))
+    return results, len([t for t in stream.data if "anchor" not in str(t.get("key"))])
+
+
+@needs_dask
+def test_a_large_batch_runs_as_fewer_tasks(local2: DaskExecutor) -> None:
+    items = [("ok", "", k) for k in range(40)]
+    results, tasks = _task_count(local2, _crash, items)
+    assert [r.index for r in results] == list(range(40)) and [r.value for r in results] == [2 * k for k in range(40)]
+    assert all(r.ok and r.attempts == 1 and r.worker in local2.client.nthreads() for r in results)
+    assert tasks == len(chunk_sizes(40, 2, 2)) < 40
+
+
+@needs_dask
+def test_an_item_that_kills_its_chunk_once_is_run_again_alone(tcp: DaskExecutor, tmp_path: Path) -> None:
+    marker = str(tmp_path / "ran-once")
+    items = [("ok", "", k) for k in range(40)]
+    items[2] = ("once", marker, 2)                 # in the first chunk (items 0-4)
+    results = list(tcp.map_tasks(_crash, items, retries=1))
+    assert [r.value for r in results] == [2 * k for k in range(40)]
+    assert results[2].ok and results[2].attempts == 2 and results[2].retried
+    assert all(r.attempts <= 2 for r in results)   # the chunk's lost start counts once for its items
+    tcp.client.wait_for_workers(2, timeout=30)
+
+
+@needs_dask
+def test_an_item_that_always_kills_its_chunk_fails_alone(tcp: DaskExecutor) -> None:
+    items = [("ok", "", k) for k in range(40)]
+    items[3] = ("always", "", 3)
+    results = list(tcp.map_tasks(_crash, items, retries=1))
+    bad = results[3]
+    assert not bad.ok and bad.error is not None and bad.error.worker_lost and bad.attempts >= 2
+    assert [r.value for r in results if r.index != 3] == [2 * k for k in range(40) if k != 3]
+    tcp.client.wait_for_workers(2, timeout=30)
+
+
+@needs_dask
+def test_chunks_carry_shared_handles(local2: DaskExecutor) -> None:
+    blob = bytes(range(256)) * 16
+    handle = local2.shared(blob)
+    results, tasks = _task_count(local2, _size, [(i, handle) for i in range(40)])
+    assert [r.unwrap() for r in results] == [(i, len(blob), i) for i in range(40)] and tasks < 40
+
+
+@needs_dask
+def test_a_failing_item_in_a_chunk_fails_alone(local2: DaskExecutor) -> None:
+    results = list(local2.map_tasks(_fail_on_three, list(range(40))))
+    assert not results[3].ok and results[3].error is not None and "item 3 is bad" in results[3].error.message
+    assert [r.value for r in results if r.index != 3] == [i + 100 for i in range(40) if i != 3]
 
 
 @needs_dask

@@ -626,22 +626,54 @@ def _dumps(outcome: tuple[bool, Any, str, int]) -> bytes:
         return pickle.dumps((False, error, outcome[2], outcome[3]))
 
 
+def _crashed(starts: Iterable[Any]) -> list[str]:
+    """The workers of the recorded starts that never finished (their process died under them);
+    a start that finished but whose result was lost with its worker afterwards is not one."""
+    return [str(worker) for worker, finished in starts if not finished]
+
+
 def _dask_task(fn: Callable[[Any], Any], max_attempts: int, anchor: str, index: int, item: Any) -> bytes:
     """One attempt of a task on a Dask worker. Each start is recorded on the scheduler (under the
-    batch's anchor) before ``fn`` runs, so that a start that never finished means a dead worker, and
-    a task that has used up its attempts is refused without running."""
+    batch's anchor) before ``fn`` runs and marked finished after, so that a start that never
+    finished means a dead worker, and a task that has crashed as often as it has attempts is
+    refused without running (a task computed again only because its finished result was lost
+    with its worker is not refused for that)."""
     from distributed import get_client, get_worker
     tune_malloc()       # once per worker process: Dask's own malloc setting costs ~20% (see vrtools.malloc)
     address = get_worker().address
     client = get_client()
     path = [anchor, str(index)]
-    starts = list(client.get_metadata(path, default=None) or ())
-    if len(starts) >= max_attempts:
-        return _dumps((False, _lost_error(len(starts), starts), address, len(starts)))
-    starts.append(address)
+    starts = [list(s) for s in client.get_metadata(path, default=None) or ()]
+    crashed = _crashed(starts)
+    if len(crashed) >= max_attempts:
+        return _dumps((False, _lost_error(len(crashed), crashed), address, len(starts)))
+    starts.append([address, False])
     client.set_metadata(path, starts)
     ok, payload = _call(fn, item)
+    starts[-1][1] = True
+    client.set_metadata(path, starts)
     return _dumps((ok, payload, address, len(starts)))
+
+
+def _dask_chunk(fn: Callable[[Any], Any], anchor: str, key: str, items: list[Any]) -> list[bytes] | None:
+    """Several items run one after the other in one task, their outcomes as :func:`_dask_task`
+    gives them. Its start is recorded (under ``key``) and marked finished as for a single item; a
+    chunk that crashed before returns None without running anything, so that the client sends its
+    items again one by one (each counting that crashed start as one of its own)."""
+    from distributed import get_client, get_worker
+    tune_malloc()
+    address = get_worker().address
+    client = get_client()
+    path = [anchor, key]
+    starts = [list(s) for s in client.get_metadata(path, default=None) or ()]
+    if _crashed(starts):
+        return None
+    starts.append([address, False])
+    client.set_metadata(path, starts)
+    outcomes = [_dumps((*_call(fn, item), address, len(starts))) for item in items]
+    starts[-1][1] = True
+    client.set_metadata(path, starts)
+    return outcomes
 
 
 def _parse_dask_address(address: str) -> tuple[str, int | None]:
@@ -678,7 +710,13 @@ class DaskExecutor(_Base):
     beside it, and those count a start too: crash-prone work wants one thread per worker. Results
     are fetched as soon as they are ready; one lost with its worker before that is computed again
     (a start too). A shared object lost with every worker holding it is scattered again and the
-    tasks that needed it are sent again (they had not started: no attempt is counted)."""
+    tasks that needed it are sent again (they had not started: no attempt is counted).
+
+    A batch runs as chunks of consecutive items (:func:`chunk_sizes`: up to :data:`MAX_CHUNK`
+    items per task, single items at the end), since each Dask task costs a few milliseconds of
+    scheduler and worker time. A chunk runs once: when its worker dies under it, its items are sent
+    again one by one, that lost start counting as an attempt of each (as for a task beside a crash
+    in a worker of several threads), and from there on each is counted exactly as above."""
 
     kind = "dask"
 
@@ -785,8 +823,7 @@ class DaskExecutor(_Base):
             return
         base = f"vrtools-{getattr(fn, '__name__', 'task')}-{uuid.uuid4().hex[:12]}"
         anchor = self._client.submit(_dask_anchor, key=f"{base}-anchor", pure=False)
-        batch = _DaskBatch(self, functools.partial(_dask_task, fn, max_attempts, anchor.key), base, items,
-                           max_attempts, _Ordered(len(items), on_progress))
+        batch = _DaskBatch(self, fn, base, anchor.key, items, max_attempts, _Ordered(len(items), on_progress))
         try:
             yield from batch.run()
         finally:
@@ -813,105 +850,181 @@ class DaskExecutor(_Base):
 #: How often a task that the scheduler cancelled (an input it needed was lost with every worker
 #: holding it) is sent again; such a task was not started, so this is apart from its attempts.
 _RESENDS = 10
+#: A Dask batch starts as about this many tasks per worker thread at a time (see :func:`chunk_sizes`).
+CHUNKS_PER_SLOT = 4
+#: The most items one Dask task runs: enough to pay the scheduler's cost per task once for several
+#: small items, few enough that progress moves and a worker lost under a chunk loses little work.
+MAX_CHUNK = 8
+
+
+def chunk_sizes(total: int, slots: int, max_attempts: int) -> list[int]:
+    """How a Dask batch of ``total`` items is cut into tasks, in input order: each task takes the
+    remaining items divided by ``slots * CHUNKS_PER_SLOT`` (at least one, at most
+    :data:`MAX_CHUNK`), so larger tasks come first and single items last, and every worker stays
+    busy to the end (guided scheduling). Each task costs the scheduler and the workers a few
+    milliseconds; a batch of small items pays it per chunk instead of per item. Never chunked
+    when a task gets one attempt (``retries=0``): a chunk lost with its worker counts a start for
+    every item in it, which would leave its neighbours no attempt."""
+    if max_attempts < 2:
+        return [1] * total
+    sizes: list[int] = []
+    left = total
+    while left:
+        size = min(MAX_CHUNK, max(1, left // (max(1, slots) * CHUNKS_PER_SLOT)))
+        sizes.append(size)
+        left -= size
+    return sizes
 
 
 class _DaskBatch:
-    """One ``map_tasks`` on Dask: the futures in flight, and what to do with each when it is done."""
+    """One ``map_tasks`` on Dask: the futures in flight (each covering one item, or a chunk of
+    consecutive items), and what to do with each when it is done."""
 
-    def __init__(self, ex: DaskExecutor, task: functools.partial[Any], base: str, items: list[Any],
+    def __init__(self, ex: DaskExecutor, fn: Callable[[Any], Any], base: str, anchor: str, items: list[Any],
                  max_attempts: int, out: _Ordered) -> None:
         self.ex = ex
         self.client = ex._client
         self.distributed = ex._distributed
-        self.task = task
-        self.anchor: str = task.args[2]
+        self.fn = fn
+        self.task = functools.partial(_dask_task, fn, max_attempts, anchor)
+        self.anchor = anchor
         self.base = base
         self.items = items
         self.max_attempts = max_attempts
         self.out = out
         self.retries = [0] * len(items)         # sent again after KilledWorker (the scheduler gave up first)
         self.resends = [0] * len(items)         # sent again after a cancellation
-        self.index_of: dict[str, int] = {}
-        self.live: dict[int, Any] = {}
+        self.live: dict[str, tuple[Any, tuple[int, ...], bool]] = {}  # key -> (future, its items, a chunk?)
         self.ac: Any = None
 
     def submit(self, indices: list[int], suffix: str = "") -> list[Any]:
+        """One single-item task per index (the exact attempt counting of :func:`_dask_task`)."""
         args = [_substitute(self.items[i], self.ex._future_of) for i in indices]
         keys = [f"{self.base}-{i}{suffix}" for i in indices]
         futures = self.client.map(self.task, indices, args, key=keys, pure=False, retries=0)
         for i, f in zip(indices, futures):
-            self.index_of[f.key] = i
-            self.live[i] = f
+            self.live[f.key] = (f, (i,), False)
         return futures
+
+    def submit_chunk(self, indices: tuple[int, ...]) -> Any:
+        key = f"{self.base}-{indices[0]}-to-{indices[-1]}"
+        args = [_substitute(self.items[i], self.ex._future_of) for i in indices]
+        future = self.client.submit(_dask_chunk, self.fn, self.anchor, key, args, key=key, pure=False, retries=0)
+        self.live[future.key] = (future, indices, True)
+        return future
+
+    def first_tasks(self) -> list[Any]:
+        futures: list[Any] = []
+        singles: list[int] = []
+        at = 0
+        for size in chunk_sizes(len(self.items), self.ex.slots, self.max_attempts):
+            if size == 1:
+                singles.append(at)
+            else:
+                futures.append(self.submit_chunk(tuple(range(at, at + size))))
+            at += size
+        return futures + (self.submit(singles) if singles else [])
 
     def run(self) -> Iterator[TaskResult[Any]]:
         # with_results: each result is fetched in the background as soon as its task is done, so that
         # it is not lost with its worker while the consumer is busy with an earlier one
-        self.ac = self.distributed.as_completed(self.submit(list(range(len(self.items)))), loop=self.client.loop,
+        self.ac = self.distributed.as_completed(self.first_tasks(), loop=self.client.loop,
                                                 with_results=True, raise_errors=False)
         for batch in self.ac.batches():
             for fut, value in batch:
-                i = self.index_of.pop(fut.key, None)
-                if i is None or self.live.get(i) is not fut:
+                entry = self.live.get(fut.key)
+                if entry is None or entry[0] is not fut:
                     continue
-                if self.settle(fut, i, value):
-                    self.live.pop(i, None)
+                del self.live[fut.key]
+                _, indices, chunk = entry
+                if chunk:
+                    self.settle_chunk(fut, indices, value)
+                else:
+                    self.settle(fut, indices[0], value)
                 fut.release()
             yield from self.out.flush()
             if self.out.finished:
                 break
 
-    def starts(self, i: int) -> tuple[str, ...]:
-        """The workers that started item ``i`` so far (kept on the scheduler under the anchor)."""
-        return tuple(self.client.get_metadata([self.anchor, str(i)], default=None) or ())
+    def starts(self, i: int) -> tuple[int, list[str]]:
+        """``(starts, crashed)`` of item ``i`` so far: how often it was started, and the workers
+        that died under it (kept on the scheduler under the anchor, see :func:`_dask_task`)."""
+        starts = self.client.get_metadata([self.anchor, str(i)], default=None) or ()
+        return len(starts), _crashed(starts)
 
-    def settle(self, fut: Any, i: int, value: Any) -> bool:
-        """Record the done future of item ``i`` (``value``: its result, or its exception); False when
-        the item was sent again instead."""
+    def read(self, i: int, value: bytes) -> None:
+        """Record the outcome a task sent back for item ``i`` (see :func:`_dumps`)."""
+        try:
+            ok, payload, worker, attempts = pickle.loads(value)
+        except Exception as exc:
+            self.out.add(TaskResult(i, self.items[i], attempts=max(1, self.starts(i)[0]), error=TaskError(
+                type(exc).__name__, f"the task's result cannot be read here: {exc}")))
+            return
+        self.out.add(TaskResult(i, self.items[i], value=payload if ok else None, error=None if ok else payload,
+                                attempts=attempts, worker=worker))
+
+    def settle_chunk(self, fut: Any, indices: tuple[int, ...], value: Any) -> None:
+        """A chunk is done: its items' outcomes, or (its worker died under it, or the scheduler
+        cancelled it) its items sent again one by one, the chunk's start counted as one of theirs."""
+        status = fut.status
+        if status == "finished" and isinstance(value, list) and len(value) == len(indices):
+            for i, outcome in zip(indices, value):
+                self.read(i, outcome)
+            return
+        if status == "error" and not isinstance(fut.exception(), self.distributed.KilledWorker):
+            error = TaskError.from_exception(fut.exception())
+            for i in indices:
+                self.out.add(TaskResult(i, self.items[i], error=error))
+            return
+        if status != "finished" and status != "error" and self.client.status != "running":
+            raise SchedulerError(f"lost the connection to the Dask scheduler at '{self.client.scheduler.address}'")
+        starts = list(self.client.get_metadata([self.anchor, fut.key], default=None) or ())
+        if starts:
+            for i in indices:
+                self.client.set_metadata([self.anchor, str(i)], starts)
+        for f in self.submit(list(indices), "-alone"):
+            self.ac.add(f)
+
+    def settle(self, fut: Any, i: int, value: Any) -> None:
+        """Record the done future of item ``i`` (``value``: its result, or its exception), or send
+        the item again."""
         items, out = self.items, self.out
         status = fut.status
         if status == "finished" and isinstance(value, bytes):
-            try:
-                ok, payload, worker, attempts = pickle.loads(value)
-            except Exception as exc:
-                out.add(TaskResult(i, items[i], attempts=max(1, len(self.starts(i))), error=TaskError(
-                    type(exc).__name__, f"the task's result cannot be read here: {exc}")))
-                return True
-            out.add(TaskResult(i, items[i], value=payload if ok else None, error=None if ok else payload,
-                               attempts=attempts, worker=worker))
-            return True
+            self.read(i, value)
+            return
         if status == "error":
             exc = fut.exception()
             if not isinstance(exc, self.distributed.KilledWorker):
                 out.add(TaskResult(i, items[i], error=TaskError.from_exception(exc),
-                                   attempts=max(1, len(self.starts(i)))))
-                return True
-            starts = self.starts(i)
-            if len(starts) < self.max_attempts and self.retries[i] < self.max_attempts:
+                                   attempts=max(1, self.starts(i)[0])))
+                return
+            started, crashed = self.starts(i)
+            if len(crashed) < self.max_attempts and self.retries[i] < self.max_attempts:
                 self.retries[i] += 1            # the scheduler gave up before we did: send it again
-                return self.resubmit(i, f"-k{self.retries[i]}")
-            attempts = max(1, len(starts))
-            error = _lost_error(attempts, starts) if starts else TaskError(WorkerLost.__name__, str(exc))
-            out.add(TaskResult(i, items[i], error=error, attempts=attempts, worker=starts[-1] if starts else None))
-            return True
+                self.resubmit(i, f"-k{self.retries[i]}")
+                return
+            attempts = max(1, started)
+            error = _lost_error(len(crashed), crashed) if crashed else TaskError(WorkerLost.__name__, str(exc))
+            out.add(TaskResult(i, items[i], error=error, attempts=attempts, worker=crashed[-1] if crashed else None))
+            return
         # cancelled: the scheduler forgot it (an input was lost with all its workers), or we lost the scheduler
         if self.client.status != "running":
             raise SchedulerError(f"lost the connection to the Dask scheduler at '{self.client.scheduler.address}'")
         if self.resends[i] < _RESENDS:
             self.resends[i] += 1
-            return self.resubmit(i, f"-c{self.resends[i]}")
+            self.resubmit(i, f"-c{self.resends[i]}")
+            return
         out.add(TaskResult(i, items[i], error=TaskError("CancelledError", f"the scheduler cancelled the task "
                                                         f"{_RESENDS + 1} times (an input it needed was lost)"),
-                           attempts=max(1, len(self.starts(i)))))
-        return True
+                           attempts=max(1, self.starts(i)[0])))
 
-    def resubmit(self, i: int, suffix: str) -> bool:
+    def resubmit(self, i: int, suffix: str) -> None:
         self.ac.add(self.submit([i], suffix)[0])
-        return False
 
     def cancel(self) -> None:
         """Cancel what is still in flight (the consumer stopped early, or an error)."""
-        pending = list(self.live.values())
+        pending = [entry[0] for entry in self.live.values()]
         self.live.clear()
         if pending and self.client is not None and self.client.status == "running":
             try:
