@@ -1,13 +1,15 @@
 """Executor overhead per task, and real batches (convert, a tiled render) on 1 vs 2 workers.
 
     .venv/bin/python bench/scale.py [--tasks 400] [--workers 2] [--repeat 3] [--scheduler tcp://HOST:PORT]
-                                    [--meshes 200] [--tiles 16] [--markdown]
+                                    [--meshes 200] [--tiles 16] [--work-repeat 3] [--markdown]
 
 N trivial tasks (``fn(i) -> i``) through ``vrtools.executor``: in this process (``jobs=1``, the
 anchor: the cost of the loop itself), a local pool of ``--workers`` processes, and a Dask
 ``local:W`` cluster (plus ``--scheduler`` if given: a running cluster). Per task is the steady
 state, best of ``--repeat`` batches on a warm executor; start-up (pool or cluster, and the first
-batch) is shown on its own. Target: Dask below 50 ms of overhead per task.
+batch) is shown on its own. Target: Dask below 50 ms of overhead per task. A Dask batch runs
+several small items per task (``vrtools.executor.chunk_sizes``); the ``retries=0`` row, which
+is not chunked, shows the cost of one Dask task per item.
 
 A second table shows the cost model of ``shared()``: ``--shared-tasks`` tasks each reading an
 ``--shared-mb`` MB object, sent per task inside the item against once per worker through a handle.
@@ -18,7 +20,13 @@ generated OBJ meshes (``--mesh-triangles`` each) converted to .vrmesh, and the C
 as ``--tiles`` tiles, each in this process (the anchor), on a local pool of ``--workers`` processes
 and on a Dask ``local:W`` cluster. Each row is the whole batch as a user waits for it, the pool's
 start and every worker's scene compile included (the cluster's own start is not: a user starts it
-once). Speed-up = anchor time / row time; target >= 1.8x on 2 cores for both. The outputs of every
+once); each row is the best of ``--work-repeat`` runs, each on a new executor, the rows run in
+turn (this machine's run times drift by 20% and more during a run). The Dask rows run after the
+local ones (a pool forks only while no Dask thread runs), beside a second anchor run they are
+compared with. The Dask cluster is run twice: its first batch on cold workers (each imports vrtools and
+its libraries; shown, not judged), then on a new cluster whose workers got the same warm-up as
+this process before the anchor (``warm_workers``: imports and first calls, not this batch's
+scene), as a cluster that has run a batch before is; the local pool forks from this warm process. Speed-up = anchor time / row time; target >= 1.8x on 2 cores for both. The outputs of every
 row are checked to be byte-identical (meshes) and bit-identical (image) to the anchor's.
 """
 
@@ -50,21 +58,22 @@ def _length(arg: tuple[int, bytes]) -> int:
     return len(arg[1])
 
 
-def _batch(ex: Any, fn: Callable[[Any], Any], items: list[Any]) -> float:
+def _batch(ex: Any, fn: Callable[[Any], Any], items: list[Any], retries: int = 1) -> float:
     t = time.perf_counter()
-    for r in ex.map_tasks(fn, items):
+    for r in ex.map_tasks(fn, items, retries=retries):
         r.unwrap()
     return time.perf_counter() - t
 
 
-def measure(spec: tuple[str | None, int | None], n: int, repeat: int) -> tuple[float, float, str]:
-    """(start-up seconds, best per-task seconds, description) for one executor."""
+def measure(spec: tuple[str | None, int | None], n: int, repeat: int, retries: int = 1) -> tuple[float, float, str]:
+    """(start-up seconds, best per-task seconds, description) for one executor (``retries=0``: on
+    Dask, one task per item, as chunks are not made then)."""
     scheduler, jobs = spec
     t = time.perf_counter()
     with executor_for(scheduler, jobs) as ex:
         _batch(ex, _noop, list(range(max(1, ex.slots))))           # start the workers
         startup = time.perf_counter() - t
-        per_task = min(_batch(ex, _noop, list(range(n))) for _ in range(repeat)) / n
+        per_task = min(_batch(ex, _noop, list(range(n)), retries) for _ in range(repeat)) / n
         return startup, per_task, ex.describe()
 
 
@@ -110,14 +119,17 @@ def make_meshes(folder: str, count: int, triangles: int) -> list[str]:
     return paths
 
 
-def convert_row(spec: tuple[str | None, int | None], meshes: list[str], out: str) -> tuple[float, str]:
-    """(seconds for the whole batch, description), the pool's start included."""
+def convert_row(spec: tuple[str | None, int | None], meshes: list[str], out: str,
+                prepare: Callable[[Any], None] = lambda ex: None) -> tuple[float, str]:
+    """(seconds for the whole batch, description), the pool's start included (``prepare(ex)``
+    runs before the clock starts)."""
     import shutil
     from vrtools.convert.batch import convert_batch, missing_outputs
     shutil.rmtree(out, ignore_errors=True)
     scheduler, jobs = spec
     with executor_for(scheduler, jobs) as ex:
         where = ex.describe()
+        prepare(ex)
         t = time.perf_counter()
         items = convert_batch(ex, meshes, out)
         took = time.perf_counter() - t
@@ -127,78 +139,116 @@ def convert_row(spec: tuple[str | None, int | None], meshes: list[str], out: str
     return took, where
 
 
-def render_row(spec: tuple[str | None, int | None], scene: str, tiles: int, width: int, spp: int) -> tuple[float, Any, str]:
+def render_row(spec: tuple[str | None, int | None], scene: str, tiles: int, width: int, spp: int,
+               prepare: Callable[[Any], None] = lambda ex: None) -> tuple[float, Any, str]:
     """(seconds for the whole tiled render, the result, description)."""
     from vrtools.render.distributed import render_tiles
     scheduler, jobs = spec
     with executor_for(scheduler, jobs) as ex:
         where = ex.describe()
+        prepare(ex)
         t = time.perf_counter()
         result = render_tiles(scene, ex, tiles, spp=spp, width=width, height=width, seed=1)
         return time.perf_counter() - t, result, where
 
 
-def workloads(args: argparse.Namespace, specs: list[tuple[str, tuple[str | None, int | None]]],
+def workloads(args: argparse.Namespace, specs: list[tuple[str, tuple[str | None, int | None], bool]],
               anchors: dict[str, Any]) -> list[list[str]]:
-    """The batch rows for ``specs``; the first spec of the first call is the anchor (its time,
-    .vrmesh files and image are kept in ``anchors`` for later calls to compare with). Local pools
-    run before anything starts a Dask client: a pool forks its workers only while this process
-    runs one thread (vrtools.executor.start_method), as it does in ``vrtool``."""
+    """The batch rows for ``specs``, the first of which is the anchor (one process). The specs
+    run in turn ``--work-repeat`` times (interleaved, so that a machine that slows down or speeds
+    up during the run shifts every row alike) and each row shows its best run; speed-ups are
+    against this call's anchor. The first call's .vrmesh files and image are kept in ``anchors``
+    and every later row must equal them. Local pools run before anything starts a Dask client: a
+    pool forks its workers only while this process runs one thread (vrtools.executor.start_method),
+    as it does in ``vrtool``."""
     import filecmp
     import numpy as np
     rows: list[list[str]] = []
     data = os.path.join(HERE, "_data", "scale")
 
+    def prepare(warm: bool) -> Callable[[Any], None]:
+        return (lambda ex: warm_workers(ex, args)) if warm else (lambda ex: None)
+
     def row(batch: str, name: str, took: float, anchor: float, tasks: int) -> list[str]:
-        is_anchor = name == ANCHOR
-        return [batch, name, f"{took:.2f}", f"{took / tasks * 1e3:.1f}", "" if is_anchor else f"{anchor / took:.2f}x",
-                "" if is_anchor else ">= 1.8x", "" if is_anchor else ("PASS" if anchor / took >= 1.8 else "FAIL")]
+        judged = name != specs[0][0] and not name.endswith(COLD)   # a cold cluster's first batch: shown, not judged
+        return [batch, name, f"{took:.2f}", f"{took / tasks * 1e3:.1f}", f"{anchor / took:.2f}x" if judged else "",
+                ">= 1.8x" if judged else "", ("PASS" if anchor / took >= 1.8 else "FAIL") if judged else ""]
 
     if args.meshes:
         meshes = make_meshes(os.path.join(data, f"meshes_{args.mesh_triangles}"), args.meshes, args.mesh_triangles)
-        anchor_out = os.path.join(data, "out_anchor")
-        for name, spec in specs:
-            out = anchor_out if name == ANCHOR else os.path.join(data, "out_row")
-            took, _ = convert_row(spec, meshes, out)
-            if name == ANCHOR:
-                anchors["convert"] = took
-            else:
-                names = sorted(os.listdir(anchor_out))
-                _, diff, errors = filecmp.cmpfiles(anchor_out, out, names, shallow=False)
-                if diff or errors or sorted(os.listdir(out)) != names:
-                    raise SystemExit(f"{name}: the .vrmesh files differ from the anchor's: {(diff + errors)[:3]}")
-            rows.append(row(f"convert {args.meshes} meshes ({args.mesh_triangles} tri)", name, took,
-                            anchors["convert"], args.meshes))
+        reference = os.path.join(data, "out_anchor")
+        times: dict[str, list[float]] = {name: [] for name, _, _ in specs}
+        for _ in range(args.work_repeat):
+            for name, spec, warm in specs:
+                first = "convert" not in anchors
+                out = reference if first else os.path.join(data, "out_row")
+                times[name].append(convert_row(spec, meshes, out, prepare(warm))[0])
+                anchors["convert"] = True
+                if not first:
+                    names = sorted(os.listdir(reference))
+                    _, diff, errors = filecmp.cmpfiles(reference, out, names, shallow=False)
+                    if diff or errors or sorted(os.listdir(out)) != names:
+                        raise SystemExit(f"{name}: the .vrmesh files differ from the anchor's: {(diff + errors)[:3]}")
+        anchor = min(times[specs[0][0]])
+        for name, _, _ in specs:
+            rows.append(row(f"convert {args.meshes} meshes ({args.mesh_triangles} tri)", name, min(times[name]),
+                            anchor, args.meshes))
     if args.tiles:
         scene = os.path.join(os.path.dirname(HERE), "fixtures", "render", "cornell.vrscene")
-        for name, spec in specs:
-            took, result, _ = render_row(spec, scene, args.tiles, args.render_width, args.render_spp)
-            if name == ANCHOR:
-                anchors["render"], anchors["image"] = took, result.image
-            elif not np.array_equal(result.image, anchors["image"]):
-                raise SystemExit(f"{name}: the tiled image differs from the anchor's")
+        times = {name: [] for name, _, _ in specs}
+        for _ in range(args.work_repeat):
+            for name, spec, warm in specs:
+                took, result, _ = render_row(spec, scene, args.tiles, args.render_width, args.render_spp, prepare(warm))
+                times[name].append(took)
+                if "image" not in anchors:
+                    anchors["image"] = result.image
+                elif not np.array_equal(result.image, anchors["image"]):
+                    raise SystemExit(f"{name}: the tiled image differs from the anchor's")
+        anchor = min(times[specs[0][0]])
+        for name, _, _ in specs:
             rows.append(row(f"render {args.tiles} tiles ({args.render_width}x{args.render_width}, {args.render_spp} spp)",
-                            name, took, anchors["render"], args.tiles))
+                            name, min(times[name]), anchor, args.tiles))
     return rows
 
 
 ANCHOR = "1 process (anchor)"
+COLD = ", cold workers (first batch)"
+ANCHOR_AGAIN = "1 process (anchor, run again beside the Dask rows)"
 
 
 def warm_up(args: argparse.Namespace) -> None:
     """One small conversion and render in this process before anything is timed, so that the
     anchor does not pay the first imports alone (the pools' workers inherit or import them too)."""
+    _warm(*_warm_inputs(args))
+
+
+def _warm_inputs(args: argparse.Namespace) -> tuple[str | None, str | None]:
+    mesh = None
+    if args.meshes:
+        mesh = make_meshes(os.path.join(HERE, "_data", "scale", f"meshes_{args.mesh_triangles}"), 1,
+                           args.mesh_triangles)[0]
+    scene = os.path.join(os.path.dirname(HERE), "fixtures", "render", "cornell.vrscene") if args.tiles else None
+    return mesh, scene
+
+
+def _warm(mesh: str | None, scene: str | None) -> None:
+    """A one-mesh conversion and a 16x16 one-sample render in this process (imports, first calls)."""
     import tempfile
     from vrtools.convert.batch import convert_batch
     from vrtools.render.distributed import render_tiles
     with executor_for("processes", 1) as ex, tempfile.TemporaryDirectory() as tmp:
-        if args.meshes:
-            mesh = make_meshes(os.path.join(HERE, "_data", "scale", f"meshes_{args.mesh_triangles}"), 1,
-                               args.mesh_triangles)
-            convert_batch(ex, mesh, tmp)
-        if args.tiles:
-            render_tiles(os.path.join(os.path.dirname(HERE), "fixtures", "render", "cornell.vrscene"), ex, 1,
-                         spp=1, width=16, height=16)
+        if mesh:
+            convert_batch(ex, [mesh], tmp)
+        if scene:
+            render_tiles(scene, ex, 1, spp=1, width=16, height=16)
+
+
+def warm_workers(ex: Any, args: argparse.Namespace) -> None:
+    """The warm-up of :func:`warm_up` in every worker of a Dask executor, as the workers of a
+    cluster that has run a batch before have had it (a forked pool's workers start warm). It
+    renders another token's scene: no compiled scene is cached for the timed run."""
+    if getattr(ex, "kind", "") == "dask":
+        ex.client.run(_warm, *_warm_inputs(args))
 
 
 def git_rev() -> str:
@@ -232,6 +282,8 @@ def main() -> None:
     ap.add_argument("--tiles", type=int, default=16, help="tiles of the render (0: skip)")
     ap.add_argument("--render-width", type=int, default=128)
     ap.add_argument("--render-spp", type=int, default=64)
+    ap.add_argument("--work-repeat", type=int, default=3,
+                    help="runs of each workload row, each on a new executor; the best is shown")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()
     began = time.perf_counter()
@@ -241,20 +293,22 @@ def main() -> None:
     warm_up(args)
     from vrtools.executor import start_method
     pool_start = start_method()
-    work = workloads(args, [(ANCHOR, ("processes", 1)),
-                            (f"{args.workers} local processes ({pool_start})", ("processes", args.workers))], anchors)
+    work = workloads(args, [(ANCHOR, ("processes", 1), False),
+                            (f"{args.workers} local processes ({pool_start})", ("processes", args.workers), False)],
+                     anchors)
     specs: list[tuple[str, tuple[str | None, int | None], bool]] = [
         ("in-process (anchor)", ("processes", 1), False),
         (f"local pool, {args.workers} processes", ("processes", args.workers), False),
     ]
     if have_dask:
         specs.append((f"Dask local:{args.workers}", (f"local:{args.workers}", None), True))
+        specs.append((f"Dask local:{args.workers}, one task per item (retries=0)", (f"local:{args.workers}", None), True))
         if args.scheduler:
             specs.append((f"Dask {args.scheduler}", (args.scheduler, None), True))
 
     rows, anchor = [], None
     for name, spec, is_dask in specs:
-        startup, per_task, where = measure(spec, args.tasks, args.repeat)
+        startup, per_task, where = measure(spec, args.tasks, args.repeat, 0 if "retries=0" in name else 1)
         if anchor is None:
             anchor = per_task
         ms = per_task * 1e3
@@ -263,13 +317,16 @@ def main() -> None:
                      f"< {TARGET_MS:.0f} ms" if is_dask else "", verdict])
 
     shared_rows = []
-    shared_specs = [s for s in specs[1:]]
+    shared_specs = [s for s in specs[1:] if "retries=0" not in s[0]]
     for name, spec, _ in shared_specs:
         inline, via = measure_shared(spec, args.shared_tasks, args.shared_mb)
         shared_rows.append([name, f"{inline:.2f}", f"{via:.2f}", f"{inline / via:.1f}x"])
 
     if have_dask:
-        dask_work = workloads(args, [(f"Dask local:{args.workers}", (f"local:{args.workers}", None))], anchors)
+        dask = (f"local:{args.workers}", None)
+        dask_work = workloads(args, [(ANCHOR_AGAIN, ("processes", 1), False),
+                                     (f"Dask local:{args.workers}{COLD}", dask, False),
+                                     (f"Dask local:{args.workers}", dask, True)], anchors)
         work = [r for batch in dict.fromkeys(r[0] for r in work + dask_work)
                 for r in work + dask_work if r[0] == batch]           # grouped by batch, anchor first
     print("# Executor overhead: bench/scale.py")
@@ -291,7 +348,8 @@ def main() -> None:
     print(table(shared_rows, ["executor", "in every item s", "shared handle s", "speed-up"], args.markdown))
     if work:
         print()
-        print("Workloads: the whole batch, pool start and worker compiles included; outputs identical to the anchor's")
+        print(f"Workloads: the whole batch, pool start and worker compiles included, best of {args.work_repeat} runs; "
+              "outputs identical to the anchor's")
         print()
         print(table(work, ["batch", "executor", "s", "ms per task", "speed-up", "target", "result"], args.markdown))
 
