@@ -141,3 +141,27 @@ def test_lists_at_most_three_users() -> None:
     assert d[0].message == ("texture 't' (TexChecker) is not used: only the unused 'u0', 'u1', 'u2' and 2 more "
                             "refer to it")
     assert len(d) == 6
+
+
+def test_asking_whether_each_plugin_is_unused_reads_the_unused_list_once() -> None:
+    """The material rules ask for every plugin they check: a scan of the unused list per question
+    made 20,000 unused BRDFs take 5.4 s of lint instead of 0.8 s."""
+    import vrtools
+    from vrtools.lint.context import LintContext
+    from vrtools.lint.rules import _usage
+
+    class Counted(list):  # type: ignore[type-arg]
+        reads = 0
+
+        def __iter__(self):  # type: ignore[no-untyped-def]
+            Counted.reads += 1
+            return super().__iter__()
+
+    text = "Node n { geometry=g; material=m0; }\nGeomPlane g { }\n" + "".join(
+        f"BRDFDiffuse m{i} {{ color=Color(0.5, 0.5, 0.5); }}\n" for i in range(200))
+    ctx = LintContext(vrtools.loads(text))
+    unused = Counted(_usage.unused_plugins(ctx))
+    _usage._UNUSED[ctx] = unused
+    answers = [_usage.is_unused(ctx, p) for p in ctx.plugins()]
+    assert answers == [any(p is u for u in list.__iter__(unused)) for p in ctx.plugins()]
+    assert sum(answers) == 199 and Counted.reads == 1

@@ -31,6 +31,7 @@ def kind_of_type(type_name: str) -> str | None:
 
 
 _UNUSED: "weakref.WeakKeyDictionary[LintContext, list[Plugin]]" = weakref.WeakKeyDictionary()
+_UNUSED_IDS: "weakref.WeakKeyDictionary[LintContext, frozenset[int]]" = weakref.WeakKeyDictionary()
 
 
 def unused_plugins(ctx: LintContext) -> list[Plugin]:
@@ -63,5 +64,9 @@ def unused_plugins(ctx: LintContext) -> list[Plugin]:
 
 
 def is_unused(ctx: LintContext, plugin: Plugin) -> bool:
-    """Whether ``plugin`` is one of :func:`unused_plugins`."""
-    return any(p is plugin for p in unused_plugins(ctx))
+    """Whether ``plugin`` is one of :func:`unused_plugins` (a set lookup: the rules ask for every
+    plugin they check, and a scene may hold thousands of unused ones)."""
+    ids = _UNUSED_IDS.get(ctx)
+    if ids is None:
+        ids = _UNUSED_IDS[ctx] = frozenset(id(p) for p in unused_plugins(ctx))
+    return id(plugin) in ids
