@@ -5,7 +5,7 @@ from __future__ import annotations
 import vrtools
 from vrtools.parse.info import scene_info
 
-from ..conftest import VALID
+from ..conftest import VALID, corpus_files, needs_corpus
 
 
 def _decoded(scene: vrtools.Scene) -> list[str]:
@@ -41,3 +41,40 @@ def test_all_three_encodings_decode_to_the_same_arrays() -> None:
     t = scene["cube@node"]["transform"]
     assert t.matrix.array.tolist() == [[2, 0, 0], [0, 1, 0], [0, 0, 2]]
     assert t.offset.tolist() == [0, -260.5543, 0]
+
+
+# ---- plain blocks: what the reader's fast scan proved about a block ---------------------------
+
+def _plain_plugins_decode(scene: vrtools.Scene) -> int:
+    """Every value of every plain plugin decodes (the promise VR003 relies on to skip them);
+    returns how many plain plugins there were."""
+    plain = [p for p in scene.plugins if p.plain]
+    for p in plain:
+        for e in p.entries():
+            scene.decode(e)
+    return len(plain)
+
+
+def test_plain_blocks_are_the_fast_scanned_ones_and_decode() -> None:
+    scene = vrtools.loads('A a { x=1; c=Color(1, 2, 3); s="t"; r=b; }\n'
+                          'B b { v=ListInt(1, 2); }\n'
+                          'C c { f=ListFloatHex("0000803F"); }\n'
+                          'D d { t=Transform(Matrix(Vector(1, 0, 0), Vector(0, 1, 0), Vector(0, 0, 1)), Vector(0, 0, 0)); }\n')
+    assert [p.plain for p in scene.plugins] == [True, False, False, True]
+    assert _plain_plugins_decode(scene) == 2
+
+
+def test_an_edit_makes_a_block_not_plain() -> None:
+    scene = vrtools.loads("A a { x=1; }\n")
+    plugin = scene["a"]
+    assert plugin.plain
+    plugin["x"] = 2
+    assert not plugin.plain
+
+
+@needs_corpus
+def test_plain_plugins_of_real_files_decode() -> None:
+    files = corpus_files("vrscene", "*.vrscene")
+    assert files
+    total = sum(_plain_plugins_decode(vrtools.load(f, recover=True)) for f in files)
+    assert total > 0

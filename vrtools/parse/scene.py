@@ -114,6 +114,15 @@ class Plugin(PluginBase):
             return [(got.doc, got)]  # type: ignore[list-item]
         return [(b.doc, b) for b in got]  # type: ignore[union-attr, misc]
 
+    @property
+    def plain(self) -> bool:
+        """Every live block of the plugin is :attr:`~vrtools.parse.syntax.Block.plain`: none of
+        its values can fail to decode (no payload, no list), and none was edited."""
+        got = self._blocks
+        if type(got) is Block:
+            return got.plain or got.deleted  # type: ignore[union-attr]
+        return all(b.plain or b.deleted for b in got or ())  # type: ignore[union-attr]
+
     def _block_list(self) -> list[Block]:
         got = self._blocks
         return [] if got is None else [got] if type(got) is Block else got  # type: ignore[list-item, return-value]

@@ -115,7 +115,7 @@ class Param:
         return self.start < 0
 
 
-_DELETED, _DIRTY, _UNCLOSED = 1, 2, 4
+_DELETED, _DIRTY, _UNCLOSED, _PLAIN = 1, 2, 4, 8
 #: Reads the parameters of a block the fast scan deferred: set by the reader (which imports this
 #: module, so this module cannot import it).
 _read_body: "Callable[[Block], list[Param]] | None" = None
@@ -144,7 +144,7 @@ class Block:
 
     def __init__(self, start: int, end: int, type: str, name: str | None, doc: "Document | None",
                  params: "list[Param] | None" = None, *, new_text: str | None = None,
-                 dirty: bool = False, closed: bool = True) -> None:
+                 dirty: bool = False, closed: bool = True, plain: bool = False) -> None:
         self.start = start
         self._len = end - start
         self.type = type
@@ -153,7 +153,7 @@ class Block:
         self._params = params
         self._broken = _NO_BROKEN
         self.new_text = new_text     # a block created through the API
-        self._flags = (_DIRTY if dirty else 0) | (0 if closed else _UNCLOSED)
+        self._flags = (_DIRTY if dirty else 0) | (0 if closed else _UNCLOSED) | (_PLAIN if plain else 0)
 
     # -- span ---------------------------------------------------------------------------------
     @property
@@ -202,6 +202,13 @@ class Block:
     @dirty.setter
     def dirty(self, value: bool) -> None:
         self._flags = self._flags | _DIRTY if value else self._flags & ~_DIRTY
+
+    @property
+    def plain(self) -> bool:
+        """The reader's fast scan accepted the block and no edit has touched it since: its values
+        are numbers, strings, references and Color/AColor/Vector/Transform of numbers only (no
+        payload, no list), none of which can fail to decode."""
+        return self._flags & (_PLAIN | _DIRTY) == _PLAIN
 
     @property
     def parsed(self) -> bool:

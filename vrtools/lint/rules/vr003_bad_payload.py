@@ -35,6 +35,8 @@ def _cannot_fail(node: object) -> bool:
 @rule("VR003", "bad-payload", Severity.ERROR, "a hex, ZIPB or ZIPC list does not decode", needs_geometry=True)
 def check(ctx: LintContext) -> Iterator[Finding]:
     for plugin in ctx.plugins():
+        if plugin.plain:            # the reader's fast scan proved its values plain: nothing to decode
+            continue
         for entry in plugin.entries():
             if _cannot_fail(entry.param.value):
                 continue
