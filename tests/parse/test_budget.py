@@ -56,3 +56,62 @@ def test_a_bomb_is_exit_2_with_its_position(tmp_path: Path, monkeypatch: pytest.
 def test_ordinary_scenes_decode_within_the_default() -> None:
     scene = vrtools.load(VALID / "payloads.vrscene")
     assert scene.decode_all() > 0 and scene.decode_budget.spent <= scene.decode_budget.limit
+
+
+# ---- decode_each: many values at once, payloads inflating on several threads ----------------
+
+def _mixed_scene() -> str:
+    good = [codecs.encode_zipc(bytes(range(256)) * (64 * (i + 1))) for i in range(6)]
+    bad = good[2][:-8]                                          # a truncated stream
+    return scene_with(good[:3] + [bad] + good[3:]) + "BRDFDiffuse b {\n  color=Color(0.5, 0.5, 0.5);\n}\n"
+
+
+def _outcome(threads: int, budget: int | None = None) -> tuple[list, list, int]:
+    scene = vrtools.loads(_mixed_scene(), max_decoded_bytes=budget)
+    entries = [e for p in scene.plugins for e in p.entries()]
+    errors = scene.decode_each(entries, threads=threads)
+    values = [e.param.decoded.tolist() if e.param.is_decoded and hasattr(e.param.decoded, "tolist")
+              else e.param.is_decoded for e in entries]
+    return [(err.line, err.col, err.message) if err else None for err in errors], values, scene.decode_budget.spent
+
+
+@pytest.mark.parametrize("threads", [2, 4])
+def test_decoding_on_threads_gives_the_values_errors_and_budget_of_one_by_one(threads: int) -> None:
+    serial = _outcome(1)
+    assert _outcome(threads) == serial
+    errors, values, spent = serial
+    assert [e is not None for e in errors] == [False, False, False, True, False, False, False, False]
+    assert "payload" in errors[3][2] and spent == sum(256 * 64 * (i + 1) for i in range(6))
+
+
+def test_a_budget_that_runs_out_part_way_decodes_in_order() -> None:
+    """Which payload is refused does not depend on which thread got there first."""
+    limit = 256 * 64 * 6                                        # the first three fit, the fifth does not
+    serial = _outcome(1, limit)
+    assert _outcome(4, limit) == serial
+    errors = serial[0]
+    assert errors[4] is not None and "decode budget" in errors[4][2] and errors[:3] == [None, None, None]
+
+
+def test_decode_all_raises_the_first_error_in_file_order() -> None:
+    scene = vrtools.loads(_mixed_scene())
+    with pytest.raises(vrtools.VrsceneError) as err:
+        scene.decode_all()
+    assert err.value.line == 11         # m3's faces
+
+
+def test_threads_are_used_only_when_every_payload_fits(monkeypatch: pytest.MonkeyPatch) -> None:
+    import concurrent.futures
+    import vrtools.parse.scene as scene_module
+    pools: list[int] = []
+
+    class Recorded(concurrent.futures.ThreadPoolExecutor):
+        def __init__(self, max_workers: int) -> None:
+            pools.append(max_workers)
+            super().__init__(max_workers=max_workers)
+
+    monkeypatch.setattr(scene_module, "ThreadPoolExecutor", Recorded)
+    _outcome(4)
+    _outcome(4, 256 * 64 * 6)
+    _outcome(1)
+    assert pools == [4]

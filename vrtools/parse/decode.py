@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import threading
 import warnings
 from typing import Any
 
@@ -42,10 +43,16 @@ class DecodeBudget:
     def __init__(self, limit: int) -> None:
         self.limit = limit
         self.spent = 0
+        self._lock = threading.Lock()
 
     @property
     def remaining(self) -> int:
         return max(0, self.limit - self.spent)
+
+    def spend(self, n: int) -> None:
+        """Count ``n`` more bytes inflated (safe from several decoding threads)."""
+        with self._lock:
+            self.spent += n
 
 
 #: Environment variable overriding the default decode budget, in bytes.
@@ -184,12 +191,28 @@ class Decoder:
             at = first.start + 1 + (exc.offset or 0) if len(node.args) == 1 else first.start
             raise self.fail(f"bad {node.name} payload: {exc}", at) from None
         if budget is not None:
-            budget.spent += len(raw)
+            budget.spend(len(raw))
         item = 4 * width
         if len(raw) % item:
             raise self.fail(f"{node.name} payload holds {len(raw)} bytes, not a multiple of {item}", node.start)
         arr = np.frombuffer(raw, dtype=dtype).astype(dtype[1:] if dtype[0] == "<" else dtype, copy=False)
         return arr.reshape(-1, 3) if width == 3 else arr
+
+
+def declared_bytes(doc: Document, node: VNode) -> int:
+    """The raw bytes the payloads in a value declare (read from their headers: nothing is
+    inflated; a malformed header counts 0, its decoding will say what is wrong)."""
+    kind = type(node)
+    if kind is VCall:
+        if node.name in HEX_LAYOUT:  # type: ignore[union-attr]
+            try:
+                return codecs.raw_byte_count(payload_text(doc.text, node))  # type: ignore[arg-type]
+            except codecs.CodecError:
+                return 0
+        return sum(declared_bytes(doc, a) for a in node.args)  # type: ignore[union-attr]
+    if kind is VTuple:
+        return sum(declared_bytes(doc, i) for i in node.items)  # type: ignore[union-attr]
+    return 0
 
 
 def element_count(doc: Document, node: VNode) -> int | None:

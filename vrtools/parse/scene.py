@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 import stat
 from collections.abc import Iterator, Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Callable
 
@@ -26,7 +27,7 @@ from ..collector import collector_paused
 from .._fsutil import WriteError, not_a_regular_file, write_files
 from ..diagnostics import SourceLoc
 from . import codecs
-from .decode import DecodeBudget, Decoder, default_budget, element_count, references
+from .decode import DecodeBudget, Decoder, declared_bytes, default_budget, element_count, references
 from .errors import VrsceneError
 from .names import PluginBase, check_include_path, check_reference_name, check_type_name
 from .parser import parse_document
@@ -427,6 +428,15 @@ class DocumentChange:
         return self.document.path
 
 
+
+def _decode_threads() -> int:
+    """Threads :meth:`Scene.decode_each` inflates on: the cores this process may use, at most 4."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return max(1, min(4, cores))
+
 class Scene:
     """Plugins of a file and everything it includes, in file order."""
 
@@ -543,16 +553,24 @@ class Scene:
         self._live = None
 
     # -- decoding -----------------------------------------------------------------------------
+    def _source(self, entry: ParamEntry) -> tuple[Document, VNode]:
+        """The document and node an undecoded occurrence decodes from (a copied value's own)."""
+        source = entry.param.decoded
+        return (source.document, source.node) if isinstance(source, _Copied) else (entry.document, entry.param.value)
+
+    def _decoder(self, doc: Document) -> Decoder:
+        dec = self._decoders.get(id(doc))
+        if dec is None:
+            dec = self._decoders[id(doc)] = Decoder(doc, self.max_payload_bytes, self.decode_budget)
+        return dec
+
     def decode(self, entry: ParamEntry) -> Any:
         """The decoded value of one occurrence of a parameter (cached on it); VrsceneError for a
         payload that does not decode."""
         p = entry.param
         if not p.is_decoded:
-            source = p.decoded
-            doc, node = (source.document, source.node) if isinstance(source, _Copied) else (entry.document, p.value)
-            dec = self._decoders.get(id(doc))
-            if dec is None:
-                dec = self._decoders[id(doc)] = Decoder(doc, self.max_payload_bytes, self.decode_budget)
+            doc, node = self._source(entry)
+            dec = self._decoder(doc)
             kind = type(node)
             if kind is VNumber or kind is VString or kind is VName or kind is VCall and node.name in _SMALL_TUPLES:
                 p.decoded = dec.value(node)   # plain values, or a colour/vector that checks its own overflow
@@ -561,6 +579,33 @@ class Scene:
                     p.decoded = dec.value(node)  # type: ignore[arg-type]
             p.is_decoded = True
         return p.decoded
+
+    def decode_each(self, entries: list[ParamEntry], *, threads: int | None = None) -> list[VrsceneError | None]:
+        """Decode every occurrence as :meth:`decode` does; the error of each (None: it decoded),
+        in order. When the payloads among them fit in what is left of the decode budget, they
+        inflate on ``threads`` threads (default: this process's cores, at most 4; zlib inflates
+        without holding the GIL): the values, errors and budget are those of decoding them one by
+        one. Otherwise (a budget that would run out part-way) they decode one by one, in order, so
+        that which payload exceeds it does not depend on timing."""
+        def one(entry: ParamEntry) -> VrsceneError | None:
+            try:
+                self.decode(entry)
+            except VrsceneError as err:
+                return err
+            return None
+
+        count = threads if threads is not None else _decode_threads()
+        pending = list({id(e.param): e for e in entries if not e.param.is_decoded}.values())
+        sources = [self._source(e) for e in pending]
+        done: dict[int, VrsceneError | None] = {}
+        if count > 1 and len(pending) > 1 and (
+                sum(declared_bytes(doc, node) for doc, node in sources if node is not None)
+                <= self.decode_budget.remaining):
+            for doc, _ in sources:
+                self._decoder(doc)              # made here: the threads only read the table
+            with ThreadPoolExecutor(max_workers=min(count, len(pending))) as pool:
+                done = {id(e.param): err for e, err in zip(pending, pool.map(one, pending))}
+        return [done[id(e.param)] if id(e.param) in done else one(e) for e in entries]
 
     @property
     def decode_budget(self) -> DecodeBudget:
@@ -621,13 +666,13 @@ class Scene:
         return taken
 
     def decode_all(self) -> int:
-        """Decode every value of every plugin (validates all payloads); returns how many."""
-        n = 0
-        for plugin in self.live_plugins():
-            for e in plugin.entries():
-                self.decode(e)
-                n += 1
-        return n
+        """Decode every value of every plugin (validates all payloads; :meth:`decode_each`);
+        returns how many. Raises the first error in file order."""
+        entries = [e for plugin in self.live_plugins() for e in plugin.entries()]
+        for err in self.decode_each(entries):
+            if err is not None:
+                raise err
+        return len(entries)
 
     # -- writing ------------------------------------------------------------------------------
     def changed_documents(self) -> list[DocumentChange]:

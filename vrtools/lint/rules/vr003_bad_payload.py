@@ -16,7 +16,6 @@ from __future__ import annotations
 from typing import Iterator
 
 from ...diagnostics import Severity
-from ...parse.errors import VrsceneError
 from ...parse.syntax import VCall, VName, VNumber, VString
 from ..context import LintContext
 from ..rule import Finding, rule
@@ -34,13 +33,10 @@ def _cannot_fail(node: object) -> bool:
 
 @rule("VR003", "bad-payload", Severity.ERROR, "a hex, ZIPB or ZIPC list does not decode", needs_geometry=True)
 def check(ctx: LintContext) -> Iterator[Finding]:
-    for plugin in ctx.plugins():
-        if plugin.plain:            # the reader's fast scan proved its values plain: nothing to decode
-            continue
-        for entry in plugin.entries():
-            if _cannot_fail(entry.param.value):
-                continue
-            try:
-                ctx.scene.decode(entry)
-            except VrsceneError as err:
-                yield ctx.finding(err.message, plugin, entry.param.name, loc=err.loc)
+    checked = [(plugin, entry) for plugin in ctx.plugins()
+               if not plugin.plain          # the reader's fast scan proved its values plain: nothing to decode
+               for entry in plugin.entries() if not _cannot_fail(entry.param.value)]
+    errors = ctx.scene.decode_each([entry for _, entry in checked])    # the payloads inflate on every core
+    for (plugin, entry), err in zip(checked, errors):
+        if err is not None:
+            yield ctx.finding(err.message, plugin, entry.param.name, loc=err.loc)
