@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from vrtools.diagnostics import Severity
 from vrtools.lint import LintConfig, lint_text
@@ -68,3 +69,34 @@ def test_vectorised_on_a_large_mesh() -> None:
     tris[[7, n - 1]] = (3, 3, 4)
     count, first, total = degenerate(verts, tris.reshape(-1), 1e-12)
     assert (count, first, total) == (2, 7, n)
+
+
+def _reference(vertices: np.ndarray, faces: np.ndarray, epsilon: float) -> tuple[int, int, int]:
+    """The rule's definition, one triangle at a time."""
+    tris = faces[: len(faces) // 3 * 3].reshape(-1, 3)
+    v = vertices.astype(np.float64)
+    finite = np.isfinite(v).all(axis=1)
+    if not finite.any():
+        return 0, -1, len(tris)
+    lo, hi = v[finite].min(axis=0), v[finite].max(axis=0)
+    limit = 2.0 * epsilon * float(np.dot(hi - lo, hi - lo))
+    bad = []
+    for k, (i, j, l) in enumerate(tris.tolist()):
+        if min(i, j, l) < 0 or max(i, j, l) >= len(v) or not finite[[i, j, l]].all():
+            continue
+        if len({i, j, l}) < 3 or np.linalg.norm(np.cross(v[j] - v[i], v[l] - v[i])) <= limit:
+            bad.append(k)
+    return len(bad), bad[0] if bad else -1, len(tris)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_vectorised_check_is_the_definition(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    verts = rng.random((40, 3)).astype(np.float32)
+    verts[5] = verts[3] + 0.5 * (verts[4] - verts[3])          # collinear with 3 and 4
+    faces = rng.integers(0, 40, 300).astype(np.int32)
+    faces[:6] = (3, 4, 5, 7, 7, 8)
+    if seed % 2:
+        verts[rng.integers(0, 40, 3)] = np.nan                  # the masked paths
+        faces[rng.integers(0, 300, 4)] = rng.choice([-1, 40, 99], 4)
+    assert degenerate(verts, faces, 1e-12) == _reference(verts, faces, 1e-12)

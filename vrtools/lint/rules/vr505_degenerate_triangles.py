@@ -42,19 +42,31 @@ def degenerate(vertices: np.ndarray, faces: np.ndarray, epsilon: float) -> tuple
     finite = np.isfinite(v).all(axis=1)
     if not finite.any():
         return 0, -1, len(tris)
-    lo, hi = v[finite].min(axis=0), v[finite].max(axis=0)
+    every_finite = bool(finite.all())
+    lo, hi = (v.min(axis=0), v.max(axis=0)) if every_finite else (v[finite].min(axis=0), v[finite].max(axis=0))
     limit = (2.0 * epsilon * float(np.dot(hi - lo, hi - lo))) ** 2   # bound on |cross|^2
+    in_range = bool(tris.min() >= 0 and tris.max() < nv)     # the common case: no mask to build
     count, first = 0, -1
     for start in range(0, len(tris), CHUNK):
         t = tris[start:start + CHUNK]
-        ok = ((t >= 0) & (t < nv)).all(axis=1)
-        t = np.where(ok[:, None], t, 0)
-        ok &= finite[t].all(axis=1)
-        a, b, c = v[t[:, 0]], v[t[:, 1]], v[t[:, 2]]
-        cross = np.cross(b - a, c - a)
-        area2 = np.einsum("ij,ij->i", cross, cross)
-        repeated = (t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2]) | (t[:, 0] == t[:, 2])
-        bad = ok & (repeated | (area2 <= limit))
+        ok: np.ndarray | None = None
+        if not in_range:
+            ok = ((t >= 0) & (t < nv)).all(axis=1)
+            t = np.where(ok[:, None], t, 0)
+        if not every_finite:
+            near = finite[t].all(axis=1)
+            ok = near if ok is None else ok & near
+        i0, i1, i2 = t[:, 0], t[:, 1], t[:, 2]
+        a = v[i0]
+        e1, e2 = v[i1] - a, v[i2] - a
+        # |e1 x e2|^2, the cross product written out (np.cross costs twice as much)
+        cx = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+        cy = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+        cz = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        bad = cx * cx + cy * cy + cz * cz <= limit
+        bad |= (i0 == i1) | (i1 == i2) | (i0 == i2)
+        if ok is not None:
+            bad &= ok
         n = int(np.count_nonzero(bad))
         if n and first < 0:
             first = start + int(np.argmax(bad))
