@@ -60,8 +60,12 @@ def test_ordinary_scenes_decode_within_the_default() -> None:
 
 # ---- decode_each: many values at once, payloads inflating on several threads ----------------
 
+UNIT = 1 << 18
+
+
 def _mixed_scene() -> str:
-    good = [codecs.encode_zipc(bytes(range(256)) * (64 * (i + 1))) for i in range(6)]
+    import numpy as np    # random bytes: payloads whose text is long enough to inflate on threads
+    good = [codecs.encode_zipc(np.random.default_rng(i).bytes(UNIT * (i + 1))) for i in range(6)]
     bad = good[2][:-8]                                          # a truncated stream
     return scene_with(good[:3] + [bad] + good[3:]) + "BRDFDiffuse b {\n  color=Color(0.5, 0.5, 0.5);\n}\n"
 
@@ -81,12 +85,12 @@ def test_decoding_on_threads_gives_the_values_errors_and_budget_of_one_by_one(th
     assert _outcome(threads) == serial
     errors, values, spent = serial
     assert [e is not None for e in errors] == [False, False, False, True, False, False, False, False]
-    assert "payload" in errors[3][2] and spent == sum(256 * 64 * (i + 1) for i in range(6))
+    assert "payload" in errors[3][2] and spent == sum(UNIT * (i + 1) for i in range(6))
 
 
 def test_a_budget_that_runs_out_part_way_decodes_in_order() -> None:
     """Which payload is refused does not depend on which thread got there first."""
-    limit = 256 * 64 * 6                                        # the first three fit, the fifth does not
+    limit = UNIT * 6                                            # the first three fit, the fifth does not
     serial = _outcome(1, limit)
     assert _outcome(4, limit) == serial
     errors = serial[0]
@@ -112,6 +116,6 @@ def test_threads_are_used_only_when_every_payload_fits(monkeypatch: pytest.Monke
 
     monkeypatch.setattr(scene_module, "ThreadPoolExecutor", Recorded)
     _outcome(4)
-    _outcome(4, 256 * 64 * 6)
+    _outcome(4, UNIT * 6)
     _outcome(1)
     assert pools == [4]

@@ -199,19 +199,42 @@ class Decoder:
         return arr.reshape(-1, 3) if width == 3 else arr
 
 
-def declared_bytes(doc: Document, node: VNode) -> int:
+#: The calls whose arguments may be hex lists (a map channel's ``List(List(1, ListVectorHex(...),
+#: ListIntHex(...)))``, an animated ``interpolate((t, ListVectorHex(...)))``); the typed lists
+#: (``ListInt``, ``ListVector``, ...) and the constructors hold numbers only.
+PAYLOAD_CONTAINERS = frozenset({"List", "interpolate"})
+
+
+def may_hold_payloads(node: VNode | None) -> bool:
+    """A value that is, or may hold, a hex list (None: a copied value, whose source may)."""
+    kind = type(node)
+    return node is None or kind is VTuple or kind is VCall and (
+        node.name in HEX_LAYOUT or node.name in PAYLOAD_CONTAINERS)  # type: ignore[union-attr]
+
+
+def declared_bytes(doc: Document, node: VNode, *, compressed_only: bool = False) -> int:
     """The raw bytes the payloads in a value declare (read from their headers: nothing is
-    inflated; a malformed header counts 0, its decoding will say what is wrong)."""
+    inflated; a malformed header counts 0, its decoding will say what is wrong); with
+    ``compressed_only``, only the ZIPB/ZIPC ones."""
     kind = type(node)
     if kind is VCall:
         if node.name in HEX_LAYOUT:  # type: ignore[union-attr]
+            args = node.args  # type: ignore[union-attr]
+            first = args[0] if args else None
+            head = doc.text[first.start + 1:min(first.end - 1, first.start + 1 + 20)] if first is not None else ""
+            if len(head) < 20 and len(args) > 1:           # a header split over string pieces
+                head = payload_text(doc.text, node)[:20]  # type: ignore[arg-type]
             try:
-                return codecs.raw_byte_count(payload_text(doc.text, node))  # type: ignore[arg-type]
+                if codecs.payload_kind(head) == "hex":        # its size is its length: no copy of it
+                    return 0 if compressed_only else sum(a.end - a.start - 2 for a in args) // 2
+                return codecs.raw_byte_count(head)
             except codecs.CodecError:
                 return 0
-        return sum(declared_bytes(doc, a) for a in node.args)  # type: ignore[union-attr]
+        if node.name in PAYLOAD_CONTAINERS:  # type: ignore[union-attr]
+            return sum(declared_bytes(doc, a, compressed_only=compressed_only) for a in node.args)  # type: ignore[union-attr]
+        return 0                        # ListInt(...), Color(...): numbers only
     if kind is VTuple:
-        return sum(declared_bytes(doc, i) for i in node.items)  # type: ignore[union-attr]
+        return sum(declared_bytes(doc, i, compressed_only=compressed_only) for i in node.items)  # type: ignore[union-attr]
     return 0
 
 

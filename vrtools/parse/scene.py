@@ -27,7 +27,7 @@ from ..collector import collector_paused
 from .._fsutil import WriteError, not_a_regular_file, write_files
 from ..diagnostics import SourceLoc
 from . import codecs
-from .decode import DecodeBudget, Decoder, declared_bytes, default_budget, element_count, references
+from .decode import DecodeBudget, Decoder, declared_bytes, default_budget, element_count, may_hold_payloads, references
 from .errors import VrsceneError
 from .names import PluginBase, check_include_path, check_reference_name, check_type_name
 from .parser import parse_document
@@ -429,6 +429,19 @@ class DocumentChange:
 
 
 
+#: Values whose compressed (ZIPB/ZIPC) payloads declare at least this many bytes inflate on
+#: threads in :meth:`Scene.decode_each`; smaller ones, and plain hex (read under the GIL), are
+#: mostly Python work that threads would only take turns at (on the corpus, every value on
+#: threads made decoding 2-3x slower).
+THREADED_PAYLOAD_BYTES = 1 << 18
+THREADED_PAYLOAD_TEXT = 1 << 14      # the shortest text worth reading the header of
+
+
+def _text_span(node: VNode | None) -> int:
+    """How much text a value that may hold payloads spans (0 for any other value)."""
+    return node.end - node.start if node is not None and may_hold_payloads(node) else 0
+
+
 def _decode_threads() -> int:
     """Threads :meth:`Scene.decode_each` inflates on: the cores this process may use, at most 4."""
     try:
@@ -582,11 +595,12 @@ class Scene:
 
     def decode_each(self, entries: list[ParamEntry], *, threads: int | None = None) -> list[VrsceneError | None]:
         """Decode every occurrence as :meth:`decode` does; the error of each (None: it decoded),
-        in order. When the payloads among them fit in what is left of the decode budget, they
-        inflate on ``threads`` threads (default: this process's cores, at most 4; zlib inflates
-        without holding the GIL): the values, errors and budget are those of decoding them one by
-        one. Otherwise (a budget that would run out part-way) they decode one by one, in order, so
-        that which payload exceeds it does not depend on timing."""
+        in order. When the payloads among them fit in what is left of the decode budget, the
+        values whose compressed payloads declare :data:`THREADED_PAYLOAD_BYTES` or more inflate on
+        ``threads`` threads (default: this process's cores, at most 4; zlib inflates without the
+        GIL): the values, errors and budget are those of decoding them one by one. Otherwise (a
+        budget that would run out part-way) they decode one by one, in order, so that which
+        payload exceeds it never depends on timing."""
         def one(entry: ParamEntry) -> VrsceneError | None:
             try:
                 self.decode(entry)
@@ -596,15 +610,21 @@ class Scene:
 
         count = threads if threads is not None else _decode_threads()
         pending = list({id(e.param): e for e in entries if not e.param.is_decoded}.values())
-        sources = [self._source(e) for e in pending]
         done: dict[int, VrsceneError | None] = {}
-        if count > 1 and len(pending) > 1 and (
-                sum(declared_bytes(doc, node) for doc, node in sources if node is not None)
-                <= self.decode_budget.remaining):
-            for doc, _ in sources:
-                self._decoder(doc)              # made here: the threads only read the table
-            with ThreadPoolExecutor(max_workers=min(count, len(pending))) as pool:
-                done = {id(e.param): err for e, err in zip(pending, pool.map(one, pending))}
+        big: list[ParamEntry] = []
+        if count > 1:
+            for e in pending:
+                doc, node = self._source(e)
+                if (_text_span(node) >= THREADED_PAYLOAD_TEXT
+                        and declared_bytes(doc, node, compressed_only=True) >= THREADED_PAYLOAD_BYTES):
+                    big.append(e)
+        if len(big) > 1:
+            sources = [self._source(e) for e in pending if may_hold_payloads(self._source(e)[1])]
+            if sum(declared_bytes(doc, node) for doc, node in sources) <= self.decode_budget.remaining:
+                for doc, _ in sources:
+                    self._decoder(doc)          # made here: the threads only read the table
+                with ThreadPoolExecutor(max_workers=min(count, len(big))) as pool:
+                    done = {id(e.param): err for e, err in zip(big, pool.map(one, big))}
         return [done[id(e.param)] if id(e.param) in done else one(e) for e in entries]
 
     @property
