@@ -188,7 +188,7 @@ class _Reader:
             while m is not None:
                 end = m.end()
                 type_name, name = m.group(1, 2)
-                nodes.append(Block(m.start(1), end, intern(type_name), name, doc, plain=True))
+                nodes.append(Block(m.start(1), end, intern(type_name), name, doc))
                 pos = end
                 m = fast(text, pos)
             self.top = pos

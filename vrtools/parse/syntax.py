@@ -144,7 +144,7 @@ class Block:
 
     def __init__(self, start: int, end: int, type: str, name: str | None, doc: "Document | None",
                  params: "list[Param] | None" = None, *, new_text: str | None = None,
-                 dirty: bool = False, closed: bool = True, plain: bool = False) -> None:
+                 dirty: bool = False, closed: bool = True) -> None:
         self.start = start
         self._len = end - start
         self.type = type
@@ -153,7 +153,9 @@ class Block:
         self._params = params
         self._broken = _NO_BROKEN
         self.new_text = new_text     # a block created through the API
-        self._flags = (_DIRTY if dirty else 0) | (0 if closed else _UNCLOSED) | (_PLAIN if plain else 0)
+        # params None: the reader's fast scan accepted the block and defers them (see plain)
+        self._flags = (_PLAIN if params is None and closed and not dirty
+                       else (_DIRTY if dirty else 0) | (0 if closed else _UNCLOSED))
 
     # -- span ---------------------------------------------------------------------------------
     @property
