@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import numpy as np
+import pytest
+
 from vrtools.lint import LintConfig, lint_text
 
 from ..helpers import lint, where
@@ -85,3 +88,25 @@ def test_runs_only_as_a_geometry_rule() -> None:
     assert not any(e.param.is_decoded for p in result.scene.plugins for e in p.entries() if e.param.name == "vertices")
     result = lint_text(text, LintConfig(select=["VR408"]), "t.vrscene")
     assert [d.code for d in result.diagnostics] == ["VR408"]
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_box_of_an_unrotated_transform_is_the_moved_vertices_box(seed: int) -> None:
+    """world_box's shortcut (at most one nonzero per matrix row) gives what moving every vertex gives."""
+    from vrtools.lint.rules.vr408_camera_placement import world_box
+    rng = np.random.default_rng(seed)
+    verts = rng.normal(size=(500, 3)).astype(np.float32) * 100
+    m = np.zeros((3, 3))
+    m[np.arange(3), rng.permutation(3)] = rng.choice([-3.5, -1.0, 0.25, 2.0], 3)
+    if seed % 4 == 3:
+        m[1] = 0.0                                   # a flattening row
+    off = rng.normal(size=3) * 1000
+    world = verts.astype(np.float64) @ m.T + off
+    lo, hi = world_box(verts, m, off)  # type: ignore[misc]
+    assert np.array_equal(lo, world.min(axis=0)) and np.array_equal(hi, world.max(axis=0))
+    rotated = m.copy()
+    rotated[0, :] = rng.normal(size=3)
+    general = verts.astype(np.float64) @ rotated.T + off
+    assert np.array_equal(world_box(verts, rotated, off)[0], general.min(axis=0))  # type: ignore[index]
+    verts[7, 1] = np.inf
+    assert world_box(verts, m, off) is None and world_box(verts, rotated, off) is None

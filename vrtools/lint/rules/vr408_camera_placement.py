@@ -48,6 +48,30 @@ def _names(names: list[str], limit: int = 3) -> str:
     return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " and " + quoted[-1]
 
 
+def world_box(verts: np.ndarray, matrix: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The (lo, hi) corners of ``verts @ matrix.T + offset``, float64; None when a point of it is
+    not finite. A transform with at most one nonzero per row (no rotation: a translation, scales,
+    axis swaps and mirrors, as most exported Nodes have) moves each axis alone, and monotonically,
+    so the box comes from the local one without moving every vertex (the same numbers: one
+    product and one sum per coordinate, rounded the same way)."""
+    m = np.asarray(matrix, dtype=np.float64)
+    off = np.asarray(offset, dtype=np.float64)
+    if not np.isfinite(verts).all():
+        return None
+    nonzero = m != 0
+    if nonzero.sum(axis=1).max() <= 1 and np.isfinite(m).all() and np.isfinite(off).all():
+        v_lo, v_hi = verts.min(axis=0).astype(np.float64), verts.max(axis=0).astype(np.float64)
+        axis = nonzero.argmax(axis=1)                    # the local axis each world axis reads
+        scale = m[np.arange(3), axis]
+        a, b = scale * v_lo[axis] + off, scale * v_hi[axis] + off
+        return np.minimum(a, b), np.maximum(a, b)
+    with np.errstate(over="ignore", invalid="ignore"):     # a non-finite matrix: no box, no warning
+        world = np.asarray(verts, dtype=np.float64) @ m.T + off
+    if not np.all(np.isfinite(world)):
+        return None
+    return world.min(axis=0), world.max(axis=0)
+
+
 def node_boxes(ctx: LintContext) -> tuple[list[str], np.ndarray, np.ndarray]:
     """Labels and world-space (lo, hi) boxes, shape (N, 3), of the visible mesh Nodes."""
     names: list[str] = []
@@ -69,12 +93,12 @@ def node_boxes(ctx: LintContext) -> tuple[list[str], np.ndarray, np.ndarray]:
             continue
         if not isinstance(tr, Transform):      # a wrong type is VR103's finding
             continue
-        world = np.asarray(verts, dtype=np.float64) @ np.asarray(tr.matrix.array, dtype=np.float64).T + tr.offset
-        if not np.all(np.isfinite(world)):
+        box = world_box(verts, tr.matrix.array, tr.offset)
+        if box is None:
             continue
         names.append(node.label)
-        lows.append(world.min(axis=0))
-        highs.append(world.max(axis=0))
+        lows.append(box[0])
+        highs.append(box[1])
     if not names:
         return names, np.zeros((0, 3)), np.zeros((0, 3))
     return names, np.array(lows), np.array(highs)
