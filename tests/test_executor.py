@@ -14,7 +14,7 @@ from typing import Any, Iterator
 
 import pytest
 
-from vrtools.executor import (CHUNKS_PER_SLOT, ENV_VAR, MAX_CHUNK, DaskExecutor, Executor, LocalExecutor, SchedulerError,
+from vrtools.executor import (CHUNK_SECONDS, CHUNKS_PER_SLOT, ENV_VAR, MAX_CHUNK, PROBES_PER_SLOT, chunk_limit, DaskExecutor, Executor, LocalExecutor, SchedulerError,
                               TaskFailed, chunk_sizes, executor_for)
 
 HAVE_DASK = find_spec("distributed") is not None
@@ -318,6 +318,25 @@ def test_no_chunks_without_a_retry() -> None:
     assert chunk_sizes(200, 2, max_attempts=1) == [1] * 200
 
 
+def test_chunks_hold_what_fits_in_their_time() -> None:
+    assert chunk_limit([]) == 1                                   # nothing measured: no chunks
+    assert chunk_limit([0.001] * 4) == MAX_CHUNK
+    assert chunk_limit([CHUNK_SECONDS / 3] * 4) == 3
+    assert chunk_limit([2.0, 3.0, 0.001]) == 1                    # frames: one a task
+    assert chunk_sizes(40, 2, 2, most=3)[0] == 3 and chunk_sizes(40, 2, 2, most=1) == [1] * 40
+
+
+def _expected_tasks(total: int, slots: int, limit: int = MAX_CHUNK) -> int:
+    probes = PROBES_PER_SLOT * slots
+    return probes + len(chunk_sizes(total - probes, slots, 2, limit))
+
+
+def _sleep_then(arg: tuple[float, int]) -> int:
+    seconds, value = arg
+    time.sleep(seconds)
+    return value
+
+
 def _task_count(ex: DaskExecutor, fn: Any, items: list[Any], **options: Any) -> tuple[list[Any], int]:
     from distributed import get_task_stream
     with get_task_stream(client=ex.client) as stream:
@@ -331,17 +350,24 @@ def test_a_large_batch_runs_as_fewer_tasks(local2: DaskExecutor) -> None:
     results, tasks = _task_count(local2, _crash, items)
     assert [r.index for r in results] == list(range(40)) and [r.value for r in results] == [2 * k for k in range(40)]
     assert all(r.ok and r.attempts == 1 and r.worker in local2.client.nthreads() for r in results)
-    assert tasks == len(chunk_sizes(40, 2, 2)) < 40
+    assert tasks == _expected_tasks(40, 2) < 40
+
+
+@needs_dask
+def test_items_longer_than_a_chunk_are_never_chunked(local2: DaskExecutor) -> None:
+    items = [(CHUNK_SECONDS * 1.2, k) for k in range(10)]
+    results, tasks = _task_count(local2, _sleep_then, items)
+    assert [r.value for r in results] == list(range(10)) and tasks == 10
 
 
 @needs_dask
 def test_an_item_that_kills_its_chunk_once_is_run_again_alone(tcp: DaskExecutor, tmp_path: Path) -> None:
     marker = str(tmp_path / "ran-once")
     items = [("ok", "", k) for k in range(40)]
-    items[2] = ("once", marker, 2)                 # in the first chunk (items 0-4)
+    items[6] = ("once", marker, 6)                 # in the first chunk after the 4 probes (items 4-7)
     results = list(tcp.map_tasks(_crash, items, retries=1))
     assert [r.value for r in results] == [2 * k for k in range(40)]
-    assert results[2].ok and results[2].attempts == 2 and results[2].retried
+    assert results[6].ok and results[6].attempts == 2 and results[6].retried
     assert all(r.attempts <= 2 for r in results)   # the chunk's lost start counts once for its items
     tcp.client.wait_for_workers(2, timeout=30)
 
@@ -349,11 +375,11 @@ def test_an_item_that_kills_its_chunk_once_is_run_again_alone(tcp: DaskExecutor,
 @needs_dask
 def test_an_item_that_always_kills_its_chunk_fails_alone(tcp: DaskExecutor) -> None:
     items = [("ok", "", k) for k in range(40)]
-    items[3] = ("always", "", 3)
+    items[5] = ("always", "", 5)                   # in the first chunk after the probes
     results = list(tcp.map_tasks(_crash, items, retries=1))
-    bad = results[3]
+    bad = results[5]
     assert not bad.ok and bad.error is not None and bad.error.worker_lost and bad.attempts >= 2
-    assert [r.value for r in results if r.index != 3] == [2 * k for k in range(40) if k != 3]
+    assert [r.value for r in results if r.index != 5] == [2 * k for k in range(40) if k != 5]
     tcp.client.wait_for_workers(2, timeout=30)
 
 

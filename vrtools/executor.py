@@ -29,6 +29,7 @@ import pickle
 import signal
 import sys
 import threading
+import time
 import traceback
 import uuid
 from collections import deque
@@ -611,7 +612,7 @@ def _dask_anchor() -> None:
     return None
 
 
-def _dumps(outcome: tuple[bool, Any, str, int]) -> bytes:
+def _dumps(outcome: tuple[bool, Any, str, int, float | None]) -> bytes:
     """A task's outcome as bytes, pickled here on the worker (cloudpickle when pickle cannot), so
     that a result that cannot be sent back fails its task instead of the batch."""
     try:
@@ -623,7 +624,14 @@ def _dumps(outcome: tuple[bool, Any, str, int]) -> bytes:
         return cloudpickle.dumps(outcome, protocol=pickle.HIGHEST_PROTOCOL)
     except Exception as exc:
         error = TaskError(type(exc).__name__, f"the task's result cannot be sent back: {exc}")
-        return pickle.dumps((False, error, outcome[2], outcome[3]))
+        return pickle.dumps((False, error, outcome[2], outcome[3], outcome[4]))
+
+
+def _timed_call(fn: Callable[[Any], Any], item: Any) -> tuple[bool, Any, float]:
+    """:func:`_call` and how long it took (the client sizes a batch's chunks by it)."""
+    began = time.perf_counter()
+    ok, payload = _call(fn, item)
+    return ok, payload, time.perf_counter() - began
 
 
 def _crashed(starts: Iterable[Any]) -> list[str]:
@@ -646,13 +654,13 @@ def _dask_task(fn: Callable[[Any], Any], max_attempts: int, anchor: str, index: 
     starts = [list(s) for s in client.get_metadata(path, default=None) or ()]
     crashed = _crashed(starts)
     if len(crashed) >= max_attempts:
-        return _dumps((False, _lost_error(len(crashed), crashed), address, len(starts)))
+        return _dumps((False, _lost_error(len(crashed), crashed), address, len(starts), None))
     starts.append([address, False])
     client.set_metadata(path, starts)
-    ok, payload = _call(fn, item)
+    ok, payload, seconds = _timed_call(fn, item)
     starts[-1][1] = True
     client.set_metadata(path, starts)
-    return _dumps((ok, payload, address, len(starts)))
+    return _dumps((ok, payload, address, len(starts), seconds))
 
 
 def _dask_chunk(fn: Callable[[Any], Any], anchor: str, key: str, items: list[Any]) -> list[bytes] | None:
@@ -670,7 +678,10 @@ def _dask_chunk(fn: Callable[[Any], Any], anchor: str, key: str, items: list[Any
         return None
     starts.append([address, False])
     client.set_metadata(path, starts)
-    outcomes = [_dumps((*_call(fn, item), address, len(starts))) for item in items]
+    outcomes = []
+    for item in items:
+        ok, payload, seconds = _timed_call(fn, item)
+        outcomes.append(_dumps((ok, payload, address, len(starts), seconds)))
     starts[-1][1] = True
     client.set_metadata(path, starts)
     return outcomes
@@ -712,9 +723,12 @@ class DaskExecutor(_Base):
     (a start too). A shared object lost with every worker holding it is scattered again and the
     tasks that needed it are sent again (they had not started: no attempt is counted).
 
-    A batch runs as chunks of consecutive items (:func:`chunk_sizes`: up to :data:`MAX_CHUNK`
-    items per task, single items at the end), since each Dask task costs a few milliseconds of
-    scheduler and worker time. A chunk runs once: when its worker dies under it, its items are sent
+    Each Dask task costs a few milliseconds of scheduler and worker time, so a batch of short
+    items runs as chunks of consecutive items: the first ``PROBES_PER_SLOT`` items per worker
+    thread go alone and are timed, then the others go in chunks of as many as fit in
+    :data:`CHUNK_SECONDS` at their median time (:func:`chunk_limit`, at most :data:`MAX_CHUNK`;
+    larger chunks first, single items at the end: :func:`chunk_sizes`). Items of a second or more
+    (frames, big meshes) are never chunked. A chunk runs once: when its worker dies under it, its items are sent
     again one by one, that lost start counting as an attempt of each (as for a task beside a crash
     in a worker of several threads), and from there on each is counted exactly as above."""
 
@@ -850,30 +864,44 @@ class DaskExecutor(_Base):
 #: How often a task that the scheduler cancelled (an input it needed was lost with every worker
 #: holding it) is sent again; such a task was not started, so this is apart from its attempts.
 _RESENDS = 10
-#: A Dask batch starts as about this many tasks per worker thread at a time (see :func:`chunk_sizes`).
+#: A Dask batch is cut into about this many tasks per worker thread (see :func:`chunk_sizes`).
 CHUNKS_PER_SLOT = 4
 #: The most items one Dask task runs: enough to pay the scheduler's cost per task once for several
 #: small items, few enough that progress moves and a worker lost under a chunk loses little work.
 MAX_CHUNK = 8
+#: How long a chunk should take: chunks hold as many items as fit in it, by the items measured.
+CHUNK_SECONDS = 0.25
+#: Items per worker thread sent alone first, to measure how long an item takes.
+PROBES_PER_SLOT = 2
 
 
-def chunk_sizes(total: int, slots: int, max_attempts: int) -> list[int]:
-    """How a Dask batch of ``total`` items is cut into tasks, in input order: each task takes the
-    remaining items divided by ``slots * CHUNKS_PER_SLOT`` (at least one, at most
-    :data:`MAX_CHUNK`), so larger tasks come first and single items last, and every worker stays
-    busy to the end (guided scheduling). Each task costs the scheduler and the workers a few
-    milliseconds; a batch of small items pays it per chunk instead of per item. Never chunked
-    when a task gets one attempt (``retries=0``): a chunk lost with its worker counts a start for
-    every item in it, which would leave its neighbours no attempt."""
+def chunk_sizes(total: int, slots: int, max_attempts: int, most: int = MAX_CHUNK) -> list[int]:
+    """How ``total`` items of a Dask batch are cut into tasks, in input order: each task takes the
+    remaining items divided by ``slots * CHUNKS_PER_SLOT`` (at least one, at most ``most``), so
+    larger tasks come first and single items last, and every worker stays busy to the end (guided
+    scheduling). Each task costs the scheduler and the workers a few milliseconds; a batch of small
+    items pays it per chunk instead of per item. Never chunked when a task gets one attempt
+    (``retries=0``): a chunk lost with its worker counts a start for every item in it, which would
+    leave its neighbours no attempt."""
     if max_attempts < 2:
         return [1] * total
     sizes: list[int] = []
     left = total
     while left:
-        size = min(MAX_CHUNK, max(1, left // (max(1, slots) * CHUNKS_PER_SLOT)))
+        size = min(max(1, most), max(1, left // (max(1, slots) * CHUNKS_PER_SLOT)))
         sizes.append(size)
         left -= size
     return sizes
+
+
+def chunk_limit(seconds: list[float]) -> int:
+    """The most items a chunk takes when items were measured to take ``seconds`` each: as many as
+    fit in :data:`CHUNK_SECONDS` at their median, 1 to :data:`MAX_CHUNK` (1 when none was
+    measured: items of seconds or minutes, such as frames, are never chunked)."""
+    if not seconds:
+        return 1
+    median = sorted(seconds)[len(seconds) // 2]
+    return max(1, min(MAX_CHUNK, int(CHUNK_SECONDS / median) if median > 0 else MAX_CHUNK))
 
 
 class _DaskBatch:
@@ -896,6 +924,8 @@ class _DaskBatch:
         self.resends = [0] * len(items)         # sent again after a cancellation
         self.live: dict[str, tuple[Any, tuple[int, ...], bool]] = {}  # key -> (future, its items, a chunk?)
         self.ac: Any = None
+        self.durations: list[float] = []        # seconds of each item run so far (sizes the chunks)
+        self.held: list[int] = []               # items not sent yet: they wait for the probes
 
     def submit(self, indices: list[int], suffix: str = "") -> list[Any]:
         """One single-item task per index (the exact attempt counting of :func:`_dask_task`)."""
@@ -914,16 +944,34 @@ class _DaskBatch:
         return future
 
     def first_tasks(self) -> list[Any]:
-        futures: list[Any] = []
-        singles: list[int] = []
+        """The probes: the first items, each alone, to measure how long an item takes; the others
+        are held until :meth:`send_held` (every item at once when no chunk would be made)."""
+        total, slots = len(self.items), max(1, self.ex.slots)
+        probes = PROBES_PER_SLOT * slots
+        if self.max_attempts < 2 or total <= probes + slots:
+            return self.submit(list(range(total)))
+        self.held = list(range(probes, total))
+        return self.submit(list(range(probes)))
+
+    def send_held(self) -> None:
+        """Send the held items once a worker's worth of probes is measured (or every probe is
+        settled): in chunks of as many items as fit in :data:`CHUNK_SECONDS`."""
+        slots = max(1, self.ex.slots)
+        probes_live = any(not chunk and indices[0] < PROBES_PER_SLOT * slots for _, indices, chunk in self.live.values())
+        if not self.held or (len(self.durations) < slots and probes_live):
+            return
+        held, self.held = self.held, []
+        sizes = chunk_sizes(len(held), slots, self.max_attempts, chunk_limit(self.durations))
         at = 0
-        for size in chunk_sizes(len(self.items), self.ex.slots, self.max_attempts):
+        singles: list[int] = []
+        for size in sizes:
             if size == 1:
-                singles.append(at)
+                singles.append(held[at])
             else:
-                futures.append(self.submit_chunk(tuple(range(at, at + size))))
+                self.ac.add(self.submit_chunk(tuple(held[at:at + size])))
             at += size
-        return futures + (self.submit(singles) if singles else [])
+        for f in self.submit(singles) if singles else []:
+            self.ac.add(f)
 
     def run(self) -> Iterator[TaskResult[Any]]:
         # with_results: each result is fetched in the background as soon as its task is done, so that
@@ -942,6 +990,7 @@ class _DaskBatch:
                 else:
                     self.settle(fut, indices[0], value)
                 fut.release()
+            self.send_held()
             yield from self.out.flush()
             if self.out.finished:
                 break
@@ -955,11 +1004,13 @@ class _DaskBatch:
     def read(self, i: int, value: bytes) -> None:
         """Record the outcome a task sent back for item ``i`` (see :func:`_dumps`)."""
         try:
-            ok, payload, worker, attempts = pickle.loads(value)
+            ok, payload, worker, attempts, seconds = pickle.loads(value)
         except Exception as exc:
             self.out.add(TaskResult(i, self.items[i], attempts=max(1, self.starts(i)[0]), error=TaskError(
                 type(exc).__name__, f"the task's result cannot be read here: {exc}")))
             return
+        if seconds is not None:
+            self.durations.append(seconds)
         self.out.add(TaskResult(i, self.items[i], value=payload if ok else None, error=None if ok else payload,
                                 attempts=attempts, worker=worker))
 
