@@ -926,6 +926,7 @@ class _DaskBatch:
         self.ac: Any = None
         self.durations: list[float] = []        # seconds of each item run so far (sizes the chunks)
         self.held: list[int] = []               # items not sent yet: they wait for the probes
+        self.slots = max(1, ex.slots)           # worker threads when the batch starts (one scheduler call)
 
     def submit(self, indices: list[int], suffix: str = "") -> list[Any]:
         """One single-item task per index (the exact attempt counting of :func:`_dask_task`)."""
@@ -946,7 +947,7 @@ class _DaskBatch:
     def first_tasks(self) -> list[Any]:
         """The probes: the first items, each alone, to measure how long an item takes; the others
         are held until :meth:`send_held` (every item at once when no chunk would be made)."""
-        total, slots = len(self.items), max(1, self.ex.slots)
+        total, slots = len(self.items), self.slots
         probes = PROBES_PER_SLOT * slots
         if self.max_attempts < 2 or total <= probes + slots:
             return self.submit(list(range(total)))
@@ -956,9 +957,11 @@ class _DaskBatch:
     def send_held(self) -> None:
         """Send the held items once a worker's worth of probes is measured (or every probe is
         settled): in chunks of as many items as fit in :data:`CHUNK_SECONDS`."""
-        slots = max(1, self.ex.slots)
+        if not self.held:
+            return
+        slots = self.slots
         probes_live = any(not chunk and indices[0] < PROBES_PER_SLOT * slots for _, indices, chunk in self.live.values())
-        if not self.held or (len(self.durations) < slots and probes_live):
+        if len(self.durations) < slots and probes_live:
             return
         held, self.held = self.held, []
         sizes = chunk_sizes(len(held), slots, self.max_attempts, chunk_limit(self.durations))
