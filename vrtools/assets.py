@@ -309,11 +309,11 @@ def write_remapped(scene: Scene, changes: Sequence[Change] = (), output: str | o
     if in_place:
         if any(c.path is None for c in changed):
             raise ValueError("the scene was read from text: give an output path")
-        return scene.write()
+        return scene.write(changes=changed)
     assert output is not None
     others = [c.path or "<string>" for c in changed if c.document is not scene.root]
     if others:
         raise ValueError("paths in included files would change too (" + ", ".join(others)
                          + "): remap in place, or remap those files on their own")
-    scene.write({scene.root: output}, in_place=False)
+    scene.write({scene.root: output}, in_place=False, changes=changed)
     return [os.fspath(output)]

@@ -136,3 +136,20 @@ def test_removing_a_block_leaves_the_layout_fmt_writes(text: str, left: str) -> 
     scene = loads(text)
     scene.remove(scene["b"])
     assert emit_document(scene.root) == left
+
+
+def test_write_takes_the_changes_the_caller_already_has(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """Emitting a document is the cost of a write: given changed_documents()'s answer, write does
+    not emit again, and writes the same bytes."""
+    import vrtools
+    from vrtools.parse import scene as scene_module
+    path = tmp_path / "s.vrscene"
+    path.write_text("BRDFDiffuse b {\n  color=Color(0.5, 0.5, 0.5);\n}\n")
+    scene = vrtools.load(path)
+    scene["b"]["color"] = vrtools.Color(0.25, 0.25, 0.25)
+    changes = scene.changed_documents()
+    emitted: list[object] = []
+    real = scene_module.emit_document
+    monkeypatch.setattr(scene_module, "emit_document", lambda doc: emitted.append(doc) or real(doc))
+    assert scene.write(changes=changes) == [str(path)] and emitted == []
+    assert path.read_text() == changes[0].new and "0.25" in path.read_text()

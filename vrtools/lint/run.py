@@ -577,7 +577,7 @@ def _fix(run: FileRun, cfg: LintConfig, unsafe: bool, diff: bool, seen: dict[str
         run.result = result
         return
     if changes:
-        run.written = result.scene.write()   # every changed file, as one transaction
+        run.written = result.scene.write(changes=changes)   # every changed file, as one transaction
         seen.update((os.path.realpath(c.path), c.new) for c in changes if c.path)
         run.result = _lint_again(run.path, cfg, result)
     else:

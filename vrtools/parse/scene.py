@@ -706,7 +706,7 @@ class Scene:
         return out
 
     def write(self, targets: Mapping[Document, str | os.PathLike[str]] | None = None, *,
-              in_place: bool = True) -> list[str]:
+              in_place: bool = True, changes: list[DocumentChange] | None = None) -> list[str]:
         """Write every changed document as one transaction; returns the files written, in
         document order.
 
@@ -717,13 +717,16 @@ class Scene:
         temporaries are removed, every original stays byte-identical and :class:`VrsceneError`
         names the file. A file keeps its permission bits; a symbolic link is written through
         (to its target); the text is written exactly (byte order mark and line endings kept).
+
+        ``changes``: what :meth:`changed_documents` returned, for a caller that has just asked
+        (it emits every document: on a 200 MB scene about a second) and made no edit since.
         """
         targets = dict(targets or {})
         known = {id(d) for d in self.documents}
         for doc in targets:
             if id(doc) not in known:
                 raise ValueError(f"document '{doc.path or '<string>'}' is not part of this scene")
-        changed = {id(c.document): c for c in self.changed_documents()}
+        changed = {id(c.document): c for c in (self.changed_documents() if changes is None else changes)}
         plan: list[tuple[str, str]] = []
         for doc in self.documents:
             change = changed.get(id(doc))
@@ -911,8 +914,9 @@ def dump(scene: Scene, path: str | os.PathLike[str], *, write_includes: bool = F
     """Write the root file to ``path``, atomically. Edited included files are written back to their
     own paths (in the same transaction, :meth:`Scene.write`) only with ``write_includes``;
     otherwise their unsaved edits are an error."""
-    pending = [c.document for c in scene.changed_documents() if c.document is not scene.root]
+    changes = scene.changed_documents()
+    pending = [c.document for c in changes if c.document is not scene.root]
     if pending and not write_includes:
         raise ValueError("included files have unsaved edits: " + ", ".join(str(d.path) for d in pending)
                          + " (pass write_includes=True)")
-    scene.write({scene.root: path}, in_place=write_includes)
+    scene.write({scene.root: path}, in_place=write_includes, changes=changes)
