@@ -304,7 +304,7 @@ def test_no_retries_means_one_start(tcp: DaskExecutor, tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("total, slots", [(1, 2), (7, 2), (40, 2), (200, 2), (1000, 100), (5, 1)])
 def test_chunks_cover_the_batch_largest_first(total: int, slots: int) -> None:
-    sizes = chunk_sizes(total, slots, max_attempts=2)
+    sizes = chunk_sizes(total, slots)
     assert sum(sizes) == total and all(s >= 1 for s in sizes)
     assert sizes == sorted(sizes, reverse=True)                    # large first, single items last
     assert sizes[0] == min(MAX_CHUNK, max(1, total // (slots * CHUNKS_PER_SLOT)))
@@ -313,9 +313,11 @@ def test_chunks_cover_the_batch_largest_first(total: int, slots: int) -> None:
         assert len(sizes) < total / 4                              # the per-task cost is paid per chunk
 
 
-def test_no_chunks_without_a_retry() -> None:
+@needs_dask
+def test_no_chunks_without_a_retry(local2: DaskExecutor) -> None:
     """With one attempt a lost chunk would leave its other items none: every item is its own task."""
-    assert chunk_sizes(200, 2, max_attempts=1) == [1] * 200
+    results, tasks = _task_count(local2, _crash, [("ok", "", k) for k in range(40)], retries=0)
+    assert [r.value for r in results] == [2 * k for k in range(40)] and tasks == 40
 
 
 def test_chunks_hold_what_fits_in_their_time() -> None:
@@ -323,12 +325,12 @@ def test_chunks_hold_what_fits_in_their_time() -> None:
     assert chunk_limit([0.001] * 4) == MAX_CHUNK
     assert chunk_limit([CHUNK_SECONDS / 3] * 4) == 3
     assert chunk_limit([2.0, 3.0, 0.001]) == 1                    # frames: one a task
-    assert chunk_sizes(40, 2, 2, most=3)[0] == 3 and chunk_sizes(40, 2, 2, most=1) == [1] * 40
+    assert chunk_sizes(40, 2, most=3)[0] == 3 and chunk_sizes(40, 2, most=1) == [1] * 40
 
 
 def _expected_tasks(total: int, slots: int, limit: int = MAX_CHUNK) -> int:
     probes = PROBES_PER_SLOT * slots
-    return probes + len(chunk_sizes(total - probes, slots, 2, limit))
+    return probes + len(chunk_sizes(total - probes, slots, limit))
 
 
 def _sleep_then(arg: tuple[float, int]) -> int:

@@ -41,7 +41,7 @@ from typing import Any, Callable, Generic, Iterable, Iterator, Protocol, TypeVar
 
 from .malloc import tune_malloc
 from .signals import Terminated, raise_on_termination
-from .tasks import ProgressFn
+from .tasks import ProgressFn, available_cores
 
 __all__ = [
     "ENV_VAR", "START_METHOD_VAR", "DaskExecutor", "Executor", "LocalExecutor", "SchedulerError", "Shared", "TaskError",
@@ -339,14 +339,6 @@ class _Base:
 # ----------------------------------------------------------------------------------------------
 # Local processes
 
-def available_cores() -> int:
-    """The cores this process may run on (its CPU affinity where the platform tells it)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):
-        return max(1, os.cpu_count() or 1)
-
-
 _NOTES: Any = None      # in a local worker process: the queue of notes to the parent, set at start-up
 
 
@@ -640,50 +632,58 @@ def _crashed(starts: Iterable[Any]) -> list[str]:
     return [str(worker) for worker, finished in starts if not finished]
 
 
+class _Starts:
+    """The start records of one Dask task (an item or a chunk), kept on the scheduler under the
+    batch's anchor as ``[worker, finished]`` pairs: read when the task starts, one added before
+    its work runs (:meth:`begin`) and marked finished after (:meth:`finish`), so that a start
+    that never finished means a worker that died under it."""
+
+    def __init__(self, anchor: str, key: str) -> None:
+        from distributed import get_client, get_worker
+        tune_malloc()   # once per worker process: Dask's own malloc setting costs ~20% (see vrtools.malloc)
+        self.address: str = get_worker().address
+        self.client = get_client()
+        self.path = [anchor, key]
+        self.records = [list(s) for s in self.client.get_metadata(self.path, default=None) or ()]
+        self.crashed = _crashed(self.records)
+
+    def begin(self) -> None:
+        self.records.append([self.address, False])
+        self.client.set_metadata(self.path, self.records)
+
+    def finish(self) -> None:
+        self.records[-1][1] = True
+        self.client.set_metadata(self.path, self.records)
+
+
 def _dask_task(fn: Callable[[Any], Any], max_attempts: int, anchor: str, index: int, item: Any) -> bytes:
-    """One attempt of a task on a Dask worker. Each start is recorded on the scheduler (under the
-    batch's anchor) before ``fn`` runs and marked finished after, so that a start that never
-    finished means a dead worker, and a task that has crashed as often as it has attempts is
-    refused without running (a task computed again only because its finished result was lost
-    with its worker is not refused for that)."""
-    from distributed import get_client, get_worker
-    tune_malloc()       # once per worker process: Dask's own malloc setting costs ~20% (see vrtools.malloc)
-    address = get_worker().address
-    client = get_client()
-    path = [anchor, str(index)]
-    starts = [list(s) for s in client.get_metadata(path, default=None) or ()]
-    crashed = _crashed(starts)
-    if len(crashed) >= max_attempts:
-        return _dumps((False, _lost_error(len(crashed), crashed), address, len(starts), None))
-    starts.append([address, False])
-    client.set_metadata(path, starts)
+    """One attempt of a task on a Dask worker (its starts: :class:`_Starts`). A task that has
+    crashed as often as it has attempts is refused without running; one computed again only
+    because its finished result was lost with its worker is not refused for that."""
+    starts = _Starts(anchor, str(index))
+    if len(starts.crashed) >= max_attempts:
+        return _dumps((False, _lost_error(len(starts.crashed), starts.crashed), starts.address,
+                       len(starts.records), None))
+    starts.begin()
     ok, payload, seconds = _timed_call(fn, item)
-    starts[-1][1] = True
-    client.set_metadata(path, starts)
-    return _dumps((ok, payload, address, len(starts), seconds))
+    starts.finish()
+    return _dumps((ok, payload, starts.address, len(starts.records), seconds))
 
 
 def _dask_chunk(fn: Callable[[Any], Any], anchor: str, key: str, items: list[Any]) -> list[bytes] | None:
     """Several items run one after the other in one task, their outcomes as :func:`_dask_task`
-    gives them. Its start is recorded (under ``key``) and marked finished as for a single item; a
-    chunk that crashed before returns None without running anything, so that the client sends its
-    items again one by one (each counting that crashed start as one of its own)."""
-    from distributed import get_client, get_worker
-    tune_malloc()
-    address = get_worker().address
-    client = get_client()
-    path = [anchor, key]
-    starts = [list(s) for s in client.get_metadata(path, default=None) or ()]
-    if _crashed(starts):
+    gives them, the chunk's starts recorded under ``key``. A chunk that crashed before returns
+    None without running anything, so that the client sends its items again one by one (each
+    counting that crashed start as one of its own)."""
+    starts = _Starts(anchor, key)
+    if starts.crashed:
         return None
-    starts.append([address, False])
-    client.set_metadata(path, starts)
+    starts.begin()
     outcomes = []
     for item in items:
         ok, payload, seconds = _timed_call(fn, item)
-        outcomes.append(_dumps((ok, payload, address, len(starts), seconds)))
-    starts[-1][1] = True
-    client.set_metadata(path, starts)
+        outcomes.append(_dumps((ok, payload, starts.address, len(starts.records), seconds)))
+    starts.finish()
     return outcomes
 
 
@@ -875,16 +875,12 @@ CHUNK_SECONDS = 0.25
 PROBES_PER_SLOT = 2
 
 
-def chunk_sizes(total: int, slots: int, max_attempts: int, most: int = MAX_CHUNK) -> list[int]:
+def chunk_sizes(total: int, slots: int, most: int = MAX_CHUNK) -> list[int]:
     """How ``total`` items of a Dask batch are cut into tasks, in input order: each task takes the
     remaining items divided by ``slots * CHUNKS_PER_SLOT`` (at least one, at most ``most``), so
     larger tasks come first and single items last, and every worker stays busy to the end (guided
     scheduling). Each task costs the scheduler and the workers a few milliseconds; a batch of small
-    items pays it per chunk instead of per item. Never chunked when a task gets one attempt
-    (``retries=0``): a chunk lost with its worker counts a start for every item in it, which would
-    leave its neighbours no attempt."""
-    if max_attempts < 2:
-        return [1] * total
+    items pays it per chunk instead of per item."""
     sizes: list[int] = []
     left = total
     while left:
@@ -946,7 +942,9 @@ class _DaskBatch:
 
     def first_tasks(self) -> list[Any]:
         """The probes: the first items, each alone, to measure how long an item takes; the others
-        are held until :meth:`send_held` (every item at once when no chunk would be made)."""
+        are held until :meth:`send_held` (every item at once when no chunk would be made). Never
+        chunked when a task gets one attempt (``retries=0``): a chunk lost with its worker counts
+        a start for every item in it, which would leave its neighbours no attempt."""
         total, slots = len(self.items), self.slots
         probes = PROBES_PER_SLOT * slots
         if self.max_attempts < 2 or total <= probes + slots:
@@ -964,7 +962,7 @@ class _DaskBatch:
         if len(self.durations) < slots and probes_live:
             return
         held, self.held = self.held, []
-        sizes = chunk_sizes(len(held), slots, self.max_attempts, chunk_limit(self.durations))
+        sizes = chunk_sizes(len(held), slots, chunk_limit(self.durations))
         at = 0
         singles: list[int] = []
         for size in sizes:

@@ -4,7 +4,17 @@ them one; :class:`vrtools.executor.LocalExecutor` and ``DaskExecutor`` provide i
 
 from __future__ import annotations
 
+import os
 from typing import Any, Callable, Iterable, Iterator, Protocol
+
+def available_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the platform tells it): how many
+    workers or threads a batch, a render or a decode may keep busy."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
 
 ProgressFn = Callable[[int, int], None]
 """``on_progress(done, total)``: called in the caller's thread after each task finishes (in

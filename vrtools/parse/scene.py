@@ -26,6 +26,7 @@ import numpy as np
 from ..collector import collector_paused
 from .._fsutil import WriteError, not_a_regular_file, write_files
 from ..diagnostics import SourceLoc
+from ..tasks import available_cores
 from . import codecs
 from .decode import DecodeBudget, Decoder, declared_bytes, default_budget, element_count, may_hold_payloads, references
 from .errors import VrsceneError
@@ -444,11 +445,7 @@ def _text_span(node: VNode | None) -> int:
 
 def _decode_threads() -> int:
     """Threads :meth:`Scene.decode_each` inflates on: the cores this process may use, at most 4."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        cores = os.cpu_count() or 1
-    return max(1, min(4, cores))
+    return min(4, available_cores())
 
 class Scene:
     """Plugins of a file and everything it includes, in file order."""
@@ -611,16 +608,13 @@ class Scene:
         count = threads if threads is not None else _decode_threads()
         pending = list({id(e.param): e for e in entries if not e.param.is_decoded}.values())
         done: dict[int, VrsceneError | None] = {}
-        big: list[ParamEntry] = []
-        if count > 1:
-            for e in pending:
-                doc, node = self._source(e)
-                if (_text_span(node) >= THREADED_PAYLOAD_TEXT
-                        and declared_bytes(doc, node, compressed_only=True) >= THREADED_PAYLOAD_BYTES):
-                    big.append(e)
+        sources = [self._source(e) for e in pending] if count > 1 else []
+        big = [e for e, (doc, node) in zip(pending, sources)
+               if _text_span(node) >= THREADED_PAYLOAD_TEXT
+               and declared_bytes(doc, node, compressed_only=True) >= THREADED_PAYLOAD_BYTES]
         if len(big) > 1:
-            sources = [self._source(e) for e in pending if may_hold_payloads(self._source(e)[1])]
-            if sum(declared_bytes(doc, node) for doc, node in sources) <= self.decode_budget.remaining:
+            if sum(declared_bytes(doc, node) for doc, node in sources if may_hold_payloads(node)) \
+                    <= self.decode_budget.remaining:
                 for doc, _ in sources:
                     self._decoder(doc)          # made here: the threads only read the table
                 with ThreadPoolExecutor(max_workers=min(count, len(big))) as pool:

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..tasks import available_cores
 from .film import pixel_slice
 from .integrator import PassStats, Tracer
 from .sequence import Sampler, splitmix64, to_unit
@@ -228,11 +229,8 @@ class ProcessRunner:
 
 
 def default_jobs() -> int:
-    """The cores this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):
-        return max(1, os.cpu_count() or 1)
+    """The cores this process may run on (:func:`vrtools.tasks.available_cores`)."""
+    return available_cores()
 
 
 MIN_PARALLEL_SAMPLES = 1 << 18
