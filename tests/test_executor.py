@@ -14,8 +14,9 @@ from typing import Any, Iterator
 
 import pytest
 
-from vrtools.executor import (CHUNK_SECONDS, CHUNKS_PER_SLOT, ENV_VAR, MAX_CHUNK, PROBES_PER_SLOT, chunk_limit, DaskExecutor, Executor, LocalExecutor, SchedulerError,
-                              TaskFailed, chunk_sizes, executor_for)
+from vrtools.executor import (CHUNK_SECONDS, CHUNKS_PER_SLOT, ENV_VAR, MAX_CHUNK, PROBES_PER_SLOT, DaskExecutor,
+                              Executor, LocalExecutor, SchedulerError, TaskFailed, chunk_limit, chunk_sizes,
+                              executor_for)
 
 HAVE_DASK = find_spec("distributed") is not None
 needs_dask = pytest.mark.skipif(not HAVE_DASK, reason="distributed is not installed (pip install 'vrtools[dask]')")
@@ -339,6 +340,14 @@ def _sleep_then(arg: tuple[float, int]) -> int:
     return value
 
 
+@pytest.fixture
+def full_chunks(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Chunks of MAX_CHUNK items whatever the probes measured: on a busy machine a trivial item
+    can take 30 ms, which would make smaller chunks (the client sizes them, in this process)."""
+    import vrtools.executor
+    monkeypatch.setattr(vrtools.executor, "CHUNK_SECONDS", 1e6)
+
+
 def _task_count(ex: DaskExecutor, fn: Any, items: list[Any], **options: Any) -> tuple[list[Any], int]:
     from distributed import get_task_stream
     with get_task_stream(client=ex.client) as stream:
@@ -347,7 +356,7 @@ def _task_count(ex: DaskExecutor, fn: Any, items: list[Any], **options: Any) -> 
 
 
 @needs_dask
-def test_a_large_batch_runs_as_fewer_tasks(local2: DaskExecutor) -> None:
+def test_a_large_batch_runs_as_fewer_tasks(local2: DaskExecutor, full_chunks: None) -> None:
     items = [("ok", "", k) for k in range(40)]
     results, tasks = _task_count(local2, _crash, items)
     assert [r.index for r in results] == list(range(40)) and [r.value for r in results] == [2 * k for k in range(40)]
@@ -363,7 +372,8 @@ def test_items_longer_than_a_chunk_are_never_chunked(local2: DaskExecutor) -> No
 
 
 @needs_dask
-def test_an_item_that_kills_its_chunk_once_is_run_again_alone(tcp: DaskExecutor, tmp_path: Path) -> None:
+def test_an_item_that_kills_its_chunk_once_is_run_again_alone(tcp: DaskExecutor, tmp_path: Path,
+                                                               full_chunks: None) -> None:
     marker = str(tmp_path / "ran-once")
     items = [("ok", "", k) for k in range(40)]
     items[6] = ("once", marker, 6)                 # in the first chunk after the 4 probes (items 4-7)
@@ -375,7 +385,7 @@ def test_an_item_that_kills_its_chunk_once_is_run_again_alone(tcp: DaskExecutor,
 
 
 @needs_dask
-def test_an_item_that_always_kills_its_chunk_fails_alone(tcp: DaskExecutor) -> None:
+def test_an_item_that_always_kills_its_chunk_fails_alone(tcp: DaskExecutor, full_chunks: None) -> None:
     items = [("ok", "", k) for k in range(40)]
     items[5] = ("always", "", 5)                   # in the first chunk after the probes
     results = list(tcp.map_tasks(_crash, items, retries=1))
@@ -386,7 +396,7 @@ def test_an_item_that_always_kills_its_chunk_fails_alone(tcp: DaskExecutor) -> N
 
 
 @needs_dask
-def test_chunks_carry_shared_handles(local2: DaskExecutor) -> None:
+def test_chunks_carry_shared_handles(local2: DaskExecutor, full_chunks: None) -> None:
     blob = bytes(range(256)) * 16
     handle = local2.shared(blob)
     results, tasks = _task_count(local2, _size, [(i, handle) for i in range(40)])
@@ -394,7 +404,7 @@ def test_chunks_carry_shared_handles(local2: DaskExecutor) -> None:
 
 
 @needs_dask
-def test_a_failing_item_in_a_chunk_fails_alone(local2: DaskExecutor) -> None:
+def test_a_failing_item_in_a_chunk_fails_alone(local2: DaskExecutor, full_chunks: None) -> None:
     results = list(local2.map_tasks(_fail_on_three, list(range(40))))
     assert not results[3].ok and results[3].error is not None and "item 3 is bad" in results[3].error.message
     assert [r.value for r in results if r.index != 3] == [i + 100 for i in range(40) if i != 3]

@@ -958,7 +958,8 @@ class _DaskBatch:
         if not self.held:
             return
         slots = self.slots
-        probes_live = any(not chunk and indices[0] < PROBES_PER_SLOT * slots for _, indices, chunk in self.live.values())
+        probes_live = any(not chunk and indices[0] < PROBES_PER_SLOT * slots
+                          for _, indices, chunk in self.live.values())
         if len(self.durations) < slots and probes_live:
             return
         held, self.held = self.held, []

@@ -231,10 +231,12 @@ def declared_bytes(doc: Document, node: VNode, *, compressed_only: bool = False)
             except codecs.CodecError:
                 return 0
         if node.name in PAYLOAD_CONTAINERS:  # type: ignore[union-attr]
-            return sum(declared_bytes(doc, a, compressed_only=compressed_only) for a in node.args)  # type: ignore[union-attr]
+            return sum(declared_bytes(doc, a, compressed_only=compressed_only)
+                       for a in node.args)  # type: ignore[union-attr]
         return 0                        # ListInt(...), Color(...): numbers only
     if kind is VTuple:
-        return sum(declared_bytes(doc, i, compressed_only=compressed_only) for i in node.items)  # type: ignore[union-attr]
+        return sum(declared_bytes(doc, i, compressed_only=compressed_only)
+                   for i in node.items)  # type: ignore[union-attr]
     return 0
 
 
