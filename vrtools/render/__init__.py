@@ -28,7 +28,7 @@ import numpy as np
 from ..diagnostics import Diagnostic
 from ..parse import Scene
 from .compile import CompiledScene, compile_scene
-from .film import Film, pixel_slice
+from .film import Film, NoiseFloor, pixel_slice
 from .integrator import PassStats
 from .parallel import AOV_CHANNELS, default_jobs, make_runner, new_aovs
 from ..malloc import tune_malloc
@@ -225,6 +225,7 @@ def _sample(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], se
     stats = PassStats()
     threshold, limit = smp.noise_threshold, smp.time_limit
     check_at = smp.check_at()
+    guard = NoiseFloor(box, w, cs.height) if threshold is not None else None
     stopped, passes = "spp", 0
     for end in round_ends(smp):
         k = end - passes
@@ -239,10 +240,15 @@ def _sample(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], se
             col += c
         stats.paths += st.paths
         stats.nonfinite += st.nonfinite
+        if guard is not None and guard.halo.size and passes < check_at:
+            halo, _ = runner.run(guard.halo, passes, k)   # type: ignore[attr-defined]
+            guard.add(halo, k)
         passes = end
         elapsed = perf_counter() - t_start
-        if threshold is not None and passes >= check_at:
-            active = active[film.noise(active) >= threshold]
+        if guard is not None and passes >= check_at:
+            if guard.floor is None:
+                guard.settle(film)
+            active = active[guard.noise(film, active) >= threshold]
             if not active.size:
                 stopped = "noise"
                 break
@@ -282,7 +288,9 @@ def _trace_tile(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int]
     :class:`TileResult` (exposure and vignetting applied, values that are not finite zeroed and
     counted), and the number of processes that traced them."""
     x0, y0, x1, y1 = box
-    runner = _runner(cs, smp, (x1 - x0) * (y1 - y0), jobs, seed, max_depth, ld)
+    halo = (min(x1 + 1, cs.width) - max(x0 - 1, 0)) * (min(y1 + 1, cs.height) - max(y0 - 1, 0)) - (x1 - x0) * (y1 - y0)
+    runner = _runner(cs, smp, (x1 - x0) * (y1 - y0) + (halo if smp.noise_threshold is not None else 0), jobs, seed,
+                     max_depth, ld)
     try:
         film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, progress, t_start)
     finally:
