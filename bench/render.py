@@ -2,8 +2,10 @@
 against Mitsuba 3 (scalar_rgb, and llvm_ad_rgb when LLVM is available) at the same sample counts.
 
 The reference is Mitsuba at --ref-spp (box filter, black non-reflecting light surface, unbounded
-depth). Reports wall time, RMSE, RMSE without the light's edge pixels, relMSE, the image mean
-against the reference mean (bias), and Mrays/s for ours.
+depth), rendered in --ref-parts independent parts whose spread measures its own noise; that noise
+is taken off every image's mean squared error (it adds to all of them alike and pulls every ratio
+towards 1). Reports wall time, RMSE (and the raw one), RMSE without the light's edge pixels,
+relMSE, the image mean against the reference mean (bias), and Mrays/s for ours.
 
     .venv/bin/python bench/render.py [--spp 4 16 64] [--ref-spp 1024] [--variants scalar_rgb ...]
     .venv/bin/python bench/render.py --scaling [--scaling-spp 32] [--repeat 3] [--jobs 2]   # 1 vs N processes
@@ -65,12 +67,19 @@ def render_mitsuba(variant: str, spp: int, seed: int = 0, python: str | None = N
         return np.load(out), float(run.stdout.split()[-1])
 
 
-def metrics(img: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> tuple[float, float, float]:
+def metrics(img: np.ndarray, ref: np.ndarray, mask: np.ndarray, ref_var: np.ndarray) -> tuple[float, float, float, float]:
+    """(RMSE, RMSE without the light's edge, relMSE, raw RMSE) of ``img`` against the reference
+    ``ref``. A reference has noise of its own, which adds its variance to every image's mean squared
+    error alike and pulls all ratios towards 1; ``ref_var`` (per pixel and channel, the variance of
+    the reference's mean, estimated from its independent parts) is taken off: for an image
+    independent of the reference, E[(img - ref)^2] = E[(img - truth)^2] + Var(ref). The raw RMSE
+    is returned too."""
     err = (img - ref) ** 2
-    rmse = float(np.sqrt(err.mean()))
-    rmse_m = float(np.sqrt(err[mask].mean()))
-    rel = float((err / (ref ** 2 + 0.01)).mean())
-    return rmse, rmse_m, rel
+    floor = 1e-12
+    rmse = float(np.sqrt(max(err.mean() - ref_var.mean(), floor)))
+    rmse_m = float(np.sqrt(max(err[mask].mean() - ref_var[mask].mean(), floor)))
+    rel = float(((err - ref_var) / (ref ** 2 + 0.01)).mean())
+    return rmse, rmse_m, rel, float(np.sqrt(err.mean()))
 
 
 LABELS = {"ours": "vrtools.render", "adaptive": "vrtools.render, noise threshold", "scalar_rgb": "Mitsuba 3 scalar_rgb", "llvm_ad_rgb": "Mitsuba 3 llvm_ad_rgb"}
@@ -111,10 +120,33 @@ def plot(rows: list[tuple], path: str, title: str = "Cornell box 256x256: error 
     plt.close(fig)
 
 
+def _spin(n: int) -> float:
+    """A fixed amount of pure-Python arithmetic (no memory traffic): the control workload."""
+    t = time.perf_counter()
+    x = 0
+    for i in range(n):
+        x += i * i & 7
+    return time.perf_counter() - t
+
+
+def control(jobs: int, n: int = 15_000_000) -> float:
+    """Wall time of ``jobs`` processes each running :func:`_spin` at once (forked, like the render's
+    workers): what this machine gives 1 and 2 busy processes, whatever our code does."""
+    import multiprocessing as mp
+    if jobs == 1:
+        return _spin(n)
+    with mp.get_context("fork").Pool(jobs) as pool:
+        t = time.perf_counter()
+        pool.map(_spin, [n] * jobs)
+        return time.perf_counter() - t
+
+
 def scaling(spp: int, repeat: int, jobs_list: list[int]) -> None:
     """Wall time of the Cornell box at ``spp`` on 1 and more worker processes, alternated
     ``repeat`` times (the fastest kept: the machine may be shared), CPU time of all processes, the
-    speed-up against 1 process, and whether the images are the same bit for bit."""
+    speed-up against 1 process, and whether the images are the same bit for bit. Beside each, a
+    control: the same number of processes running pure-Python arithmetic, which shows how far the
+    machine itself lets 2 busy processes go (a shared VM's cores are not always two whole cores)."""
     import resource
 
     def cpu() -> float:
@@ -122,6 +154,7 @@ def scaling(spp: int, repeat: int, jobs_list: list[int]) -> None:
         return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
     cs = compile_scene(vrtools.load(SCENE))
     best: dict[int, tuple[float, float]] = {}
+    ctrl: dict[int, float] = {}
     images: dict[int, np.ndarray] = {}
     for _ in range(repeat):
         for jobs in jobs_list:
@@ -131,20 +164,26 @@ def scaling(spp: int, repeat: int, jobs_list: list[int]) -> None:
             if jobs not in best or wall < best[jobs][0]:
                 best[jobs] = (wall, used)
             images[jobs] = res.image
+            ctrl[jobs] = min(ctrl.get(jobs, float("inf")), control(jobs))
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"scaling: Cornell box 256x256, {spp} spp, best of {repeat} (load average {load:.2f} at the end)")
-    print(f"{'processes':>10}{'wall s':>9}{'cpu s':>9}{'speed-up':>10}{'same image':>12}")
-    w1 = best[jobs_list[0]][0]
+    print(f"{'processes':>10}{'wall s':>9}{'cpu s':>9}{'speed-up':>10}{'same image':>12}{'control s':>11}{'control speed-up':>18}")
+    w1, c1 = best[jobs_list[0]][0], ctrl[jobs_list[0]]
     for jobs in jobs_list:
         wall, used = best[jobs]
         same = np.array_equal(images[jobs], images[jobs_list[0]])
-        print(f"{jobs:>10}{wall:>9.2f}{used:>9.2f}{w1 / wall:>10.2f}{'yes' if same else 'NO':>12}")
+        # the control does ``jobs`` times the work of one process
+        print(f"{jobs:>10}{wall:>9.2f}{used:>9.2f}{w1 / wall:>10.2f}{'yes' if same else 'NO':>12}"
+              f"{ctrl[jobs]:>11.2f}{jobs * c1 / ctrl[jobs]:>18.2f}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--spp", type=int, nargs="+", default=[4, 16, 64])
     ap.add_argument("--ref-spp", type=int, default=1024)
+    ap.add_argument("--ref-parts", type=int, default=4,
+                    help="Render the reference as this many independent parts (seeds): their spread "
+                         "measures the reference's own noise, which is taken off every RMSE.")
     ap.add_argument("--variants", nargs="*", default=["scalar_rgb"],
                     help="Mitsuba variants; VARIANT@PYTHON runs it under another interpreter")
     ap.add_argument("--plot", default=None, help="Write the time-against-RMSE curve as a PNG here.")
@@ -166,7 +205,11 @@ def main() -> None:
     args.variants = [v for v, _ in specs]
     pythons = dict(specs)
     ref_variant = args.variants[0] if args.variants else "scalar_rgb"
-    ref, t_ref = render_mitsuba(ref_variant, args.ref_spp, seed=12345, python=pythons.get(ref_variant))
+    parts = [render_mitsuba(ref_variant, args.ref_spp // args.ref_parts, seed=12345 + i, python=pythons.get(ref_variant))
+             for i in range(args.ref_parts)]
+    stack = np.stack([img for img, _ in parts])
+    ref, t_ref = stack.mean(axis=0), sum(t for _, t in parts)
+    ref_var = stack.var(axis=0, ddof=1) / args.ref_parts     # the variance of the reference's own mean
     # the light's edge pixels dominate the squared error: also report RMSE without them
     lum = ref.mean(axis=2)
     light = lum > 5.0
@@ -175,32 +218,36 @@ def main() -> None:
         for dx in (-1, 0, 1):
             edge |= np.roll(np.roll(light, dy, 0), dx, 1)
     mask = ~edge
-    print(f"reference: Mitsuba {args.variants[0] if args.variants else 'scalar_rgb'} {args.ref_spp} spp, "
-          f"{t_ref:.1f} s, mean {ref.mean():.5f} (masked {mask.mean() * 100:.1f}% of pixels kept)")
-    print(f"{'renderer':<22}{'spp':>6}{'time s':>9}{'RMSE':>10}{'RMSE mask':>11}{'relMSE':>10}{'mean/ref':>10}{'Mrays/s':>9}")
+    print(f"reference: Mitsuba {args.variants[0] if args.variants else 'scalar_rgb'} {args.ref_spp} spp in "
+          f"{args.ref_parts} independent parts, {t_ref:.1f} s, mean {ref.mean():.5f}, its own noise RMSE "
+          f"{np.sqrt(ref_var.mean()):.4f} (taken off every RMSE below; 'raw' keeps it), "
+          f"masked {mask.mean() * 100:.1f}% of pixels kept")
+    print(f"{'renderer':<22}{'spp':>6}{'time s':>9}{'RMSE':>10}{'raw':>8}{'RMSE mask':>11}{'relMSE':>10}{'mean/ref':>10}"
+          f"{'Mrays/s':>9}")
     rows = []
     scene = vrtools.load(SCENE)
     for spp in args.spp:
         res = render_scene(scene, spp=spp, seed=1, jobs=args.jobs)
         s = res.summary
         img = res.image
-        r = metrics(img, ref, mask)
+        r = metrics(img, ref, mask, ref_var)
         rows.append(("ours", spp, s.time_s, *r))
-        print(f"{'vrtools.render':<22}{spp:>6}{s.time_s:>9.2f}{r[0]:>10.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
+        print(f"{'vrtools.render':<22}{spp:>6}{s.time_s:>9.2f}{r[0]:>10.4f}{r[3]:>8.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
               f"{img.mean() / ref.mean():>10.4f}{s.mrays_per_s:>9.2f}")
     for th in args.thresholds:
         res = render_scene(scene, noise_threshold=th, spp=args.adaptive_max_spp, seed=1, jobs=args.jobs)
         s = res.summary
-        r = metrics(res.image, ref, mask)
+        r = metrics(res.image, ref, mask, ref_var)
         rows.append(("adaptive", round(s.mean_spp), s.time_s, *r))
-        print(f"{'vrtools.render t=' + format(th, 'g'):<22}{s.mean_spp:>6.0f}{s.time_s:>9.2f}{r[0]:>10.4f}{r[1]:>11.4f}"
+        print(f"{'vrtools.render t=' + format(th, 'g'):<22}{s.mean_spp:>6.0f}{s.time_s:>9.2f}{r[0]:>10.4f}{r[3]:>8.4f}"
+              f"{r[1]:>11.4f}"
               f"{r[2]:>10.5f}{res.image.mean() / ref.mean():>10.4f}{s.mrays_per_s:>9.2f}")
     for variant in args.variants:
         for spp in args.spp:
             img, t = render_mitsuba(variant, spp, seed=7, python=pythons[variant])
-            r = metrics(img, ref, mask)
+            r = metrics(img, ref, mask, ref_var)
             rows.append((variant, spp, t, *r))
-            print(f"{'mitsuba ' + variant:<22}{spp:>6}{t:>9.2f}{r[0]:>10.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
+            print(f"{'mitsuba ' + variant:<22}{spp:>6}{t:>9.2f}{r[0]:>10.4f}{r[3]:>8.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
                   f"{img.mean() / ref.mean():>10.4f}{'':>9}")
     # equal-time ratio: interpolate log RMSE against log time for each renderer
     ours = [(t, e) for n, _, t, e, *_ in rows if n == "ours"]
