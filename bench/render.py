@@ -43,6 +43,7 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 
 import vrtools  # noqa: E402
+from _machine import control  # noqa: E402
 from vrtools.render import compile_scene, default_jobs, render_compiled, render_scene, tune_malloc  # noqa: E402
 
 SCENE = os.path.join(ROOT, "fixtures", "render", "cornell.vrscene")
@@ -118,27 +119,6 @@ def plot(rows: list[tuple], path: str, title: str = "Cornell box 256x256: error 
     fig.tight_layout()
     fig.savefig(path, metadata={"Software": None})    # no matplotlib version/date stamp in the file
     plt.close(fig)
-
-
-def _spin(n: int) -> float:
-    """A fixed amount of pure-Python arithmetic (no memory traffic): the control workload."""
-    t = time.perf_counter()
-    x = 0
-    for i in range(n):
-        x += i * i & 7
-    return time.perf_counter() - t
-
-
-def control(jobs: int, n: int = 15_000_000) -> float:
-    """Wall time of ``jobs`` processes each running :func:`_spin` at once (forked, like the render's
-    workers): what this machine gives 1 and 2 busy processes, whatever our code does."""
-    import multiprocessing as mp
-    if jobs == 1:
-        return _spin(n)
-    with mp.get_context("fork").Pool(jobs) as pool:
-        t = time.perf_counter()
-        pool.map(_spin, [n] * jobs)
-        return time.perf_counter() - t
 
 
 def scaling(spp: int, repeat: int, jobs_list: list[int]) -> None:

@@ -28,6 +28,13 @@ its libraries; shown, not judged), then on a new cluster whose workers got the s
 this process before the anchor (``warm_workers``: imports and first calls, not this batch's
 scene), as a cluster that has run a batch before is; the local pool forks from this warm process. Speed-up = anchor time / row time; target >= 1.8x on 2 cores for both. The outputs of every
 row are checked to be byte-identical (meshes) and bit-identical (image) to the anchor's.
+
+Two rows say what the machine and the anchor allow. "1 process pinned to 1 core" is the anchor
+run with this thread's affinity set to one core: a 1-process conversion otherwise compresses
+its .vrmesh voxels on threads (``vrtools.tasks.available_cores``) and uses more than one core,
+so the parallel rows are shown again against it (1 core to 2). The control rows run the same
+pure-Python arithmetic in 1 and in ``--workers`` processes at once: on a VM whose second core is
+shared with other guests that ratio, not ``--workers``, is the ceiling of every speed-up here.
 """
 
 from __future__ import annotations
@@ -40,12 +47,16 @@ import sys
 import time
 from datetime import datetime, timezone
 from importlib.util import find_spec
+from contextlib import nullcontext
 from typing import Any, Callable
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.dirname(HERE))
 
 from vrtools.executor import executor_for  # noqa: E402
+
+sys.path.insert(0, HERE)
+from _machine import control, one_core  # noqa: E402
 
 TARGET_MS = 50.0
 
@@ -119,6 +130,18 @@ def make_meshes(folder: str, count: int, triangles: int) -> list[str]:
     return paths
 
 
+PINNED = "pinned"
+"""The scheduler of a spec that runs in this process on one core (``_machine.one_core``)."""
+
+
+def _pinned(scheduler: str | None) -> Any:
+    return one_core() if scheduler == PINNED else nullcontext()
+
+
+def _real(spec: tuple[str | None, int | None]) -> tuple[str | None, int | None]:
+    return ("processes", 1) if spec[0] == PINNED else spec
+
+
 def convert_row(spec: tuple[str | None, int | None], meshes: list[str], out: str,
                 prepare: Callable[[Any], None] = lambda ex: None) -> tuple[float, str]:
     """(seconds for the whole batch, description), the pool's start included (``prepare(ex)``
@@ -127,7 +150,7 @@ def convert_row(spec: tuple[str | None, int | None], meshes: list[str], out: str
     from vrtools.convert.batch import convert_batch, missing_outputs
     shutil.rmtree(out, ignore_errors=True)
     scheduler, jobs = spec
-    with executor_for(scheduler, jobs) as ex:
+    with _pinned(scheduler), executor_for(*_real(spec)) as ex:
         where = ex.describe()
         prepare(ex)
         t = time.perf_counter()
@@ -144,7 +167,7 @@ def render_row(spec: tuple[str | None, int | None], scene: str, tiles: int, widt
     """(seconds for the whole tiled render, the result, description)."""
     from vrtools.render.distributed import render_tiles
     scheduler, jobs = spec
-    with executor_for(scheduler, jobs) as ex:
+    with _pinned(scheduler), executor_for(*_real(spec)) as ex:
         where = ex.describe()
         prepare(ex)
         t = time.perf_counter()
@@ -170,9 +193,18 @@ def workloads(args: argparse.Namespace, specs: list[tuple[str, tuple[str | None,
         return (lambda ex: warm_workers(ex, args)) if warm else (lambda ex: None)
 
     def row(batch: str, name: str, took: float, anchor: float, tasks: int) -> list[str]:
-        judged = name != specs[0][0] and not name.endswith(COLD)   # a cold cluster's first batch: shown, not judged
+        judged = name != specs[0][0] and not name.endswith(COLD) and name != ONE_CORE   # shown, not judged
         return [batch, name, f"{took:.2f}", f"{took / tasks * 1e3:.1f}", f"{anchor / took:.2f}x" if judged else "",
                 ">= 1.8x" if judged else "", ("PASS" if anchor / took >= 1.8 else "FAIL") if judged else ""]
+
+    def against_one_core(batch: str, times: dict[str, list[float]], tasks: int) -> list[list[str]]:
+        """The parallel rows again, against the 1-core run: the scaling from 1 core to 2."""
+        if ONE_CORE not in times:
+            return []
+        base = min(times[ONE_CORE])
+        return [[batch, f"{name}, against 1 core", f"{min(t):.2f}", f"{min(t) / tasks * 1e3:.1f}",
+                 f"{base / min(t):.2f}x", "", ""]
+                for name, t in times.items() if name not in (specs[0][0], ONE_CORE) and not name.endswith(COLD)]
 
     if args.meshes:
         meshes = make_meshes(os.path.join(data, f"meshes_{args.mesh_triangles}"), args.meshes, args.mesh_triangles)
@@ -190,9 +222,10 @@ def workloads(args: argparse.Namespace, specs: list[tuple[str, tuple[str | None,
                     if diff or errors or sorted(os.listdir(out)) != names:
                         raise SystemExit(f"{name}: the .vrmesh files differ from the anchor's: {(diff + errors)[:3]}")
         anchor = min(times[specs[0][0]])
+        batch = f"convert {args.meshes} meshes ({args.mesh_triangles} tri)"
         for name, _, _ in specs:
-            rows.append(row(f"convert {args.meshes} meshes ({args.mesh_triangles} tri)", name, min(times[name]),
-                            anchor, args.meshes))
+            rows.append(row(batch, name, min(times[name]), anchor, args.meshes))
+        rows += against_one_core(batch, times, args.meshes)
     if args.tiles:
         scene = os.path.join(os.path.dirname(HERE), "fixtures", "render", "cornell.vrscene")
         times = {name: [] for name, _, _ in specs}
@@ -205,15 +238,27 @@ def workloads(args: argparse.Namespace, specs: list[tuple[str, tuple[str | None,
                 elif not np.array_equal(result.image, anchors["image"]):
                     raise SystemExit(f"{name}: the tiled image differs from the anchor's")
         anchor = min(times[specs[0][0]])
+        batch = f"render {args.tiles} tiles ({args.render_width}x{args.render_width}, {args.render_spp} spp)"
         for name, _, _ in specs:
-            rows.append(row(f"render {args.tiles} tiles ({args.render_width}x{args.render_width}, {args.render_spp} spp)",
-                            name, min(times[name]), anchor, args.tiles))
+            rows.append(row(batch, name, min(times[name]), anchor, args.tiles))
+        rows += against_one_core(batch, times, args.tiles)
+    if args.control:
+        times = {"1 process": [], f"{args.workers} processes": []}
+        for _ in range(args.work_repeat):
+            times["1 process"].append(control(1))
+            times[f"{args.workers} processes"].append(control(args.workers))
+        one = min(times["1 process"])
+        for name, t in times.items():
+            jobs = 1 if name == "1 process" else args.workers
+            rows.append(["control: pure-Python arithmetic, the same work per process", name, f"{min(t):.2f}", "",
+                         f"{jobs * one / min(t):.2f}x" if jobs > 1 else "", "", ""])
     return rows
 
 
 ANCHOR = "1 process (anchor)"
 COLD = ", cold workers (first batch)"
 ANCHOR_AGAIN = "1 process (anchor, run again beside the Dask rows)"
+ONE_CORE = "1 process pinned to 1 core"
 
 
 def warm_up(args: argparse.Namespace) -> None:
@@ -284,6 +329,8 @@ def main() -> None:
     ap.add_argument("--render-spp", type=int, default=64)
     ap.add_argument("--work-repeat", type=int, default=3,
                     help="runs of each workload row, each on a new executor; the best is shown")
+    ap.add_argument("--no-control", dest="control", action="store_false",
+                    help="skip the control rows (pure-Python arithmetic on 1 and --workers processes)")
     ap.add_argument("--markdown", action="store_true")
     args = ap.parse_args()
     began = time.perf_counter()
@@ -294,6 +341,7 @@ def main() -> None:
     from vrtools.executor import start_method
     pool_start = start_method()
     work = workloads(args, [(ANCHOR, ("processes", 1), False),
+                            (ONE_CORE, (PINNED, 1), False),
                             (f"{args.workers} local processes ({pool_start})", ("processes", args.workers), False)],
                      anchors)
     specs: list[tuple[str, tuple[str | None, int | None], bool]] = [
@@ -324,7 +372,9 @@ def main() -> None:
 
     if have_dask:
         dask = (f"local:{args.workers}", None)
+        args.control = False          # once is enough
         dask_work = workloads(args, [(ANCHOR_AGAIN, ("processes", 1), False),
+                                     (ONE_CORE, (PINNED, 1), False),
                                      (f"Dask local:{args.workers}{COLD}", dask, False),
                                      (f"Dask local:{args.workers}", dask, True)], anchors)
         work = [r for batch in dict.fromkeys(r[0] for r in work + dask_work)

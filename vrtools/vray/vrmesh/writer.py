@@ -12,7 +12,6 @@ which holds the lookup table's offset, is written last; the file is renamed into
 
 from __future__ import annotations
 
-import os
 import struct
 import zlib
 from concurrent.futures import ThreadPoolExecutor
@@ -23,6 +22,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..._fsutil import atomic_file
+from ...tasks import available_cores
 from ...version import __version__
 from ..mesh import MapChannel, MeshError, TriMesh
 from .format import (CH_EXPORTER, CH_FACE_INFO, CH_FACES, CH_MAP_FACES, CH_MAP_VERTICES, CH_NAMES, CH_NORMAL_FACES,
@@ -122,7 +122,9 @@ def encode_vrmesh(frames: list[TriMesh], *, faces_per_voxel: int = 10000, previe
 
 
 def _workers() -> int:
-    return max(1, min(4, os.cpu_count() or 1))
+    """Threads that compress voxels: the cores this process may use (a pinned or cgroup-limited
+    worker gets as many threads as cores), at most 4."""
+    return max(1, min(4, available_cores()))
 
 
 def _check_options(frames: list[TriMesh], faces_per_voxel: int, preview_faces: int, preview_type: str,
