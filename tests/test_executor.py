@@ -14,9 +14,9 @@ from typing import Any, Iterator
 
 import pytest
 
-from vrtools.executor import (CHUNK_SECONDS, CHUNKS_PER_SLOT, ENV_VAR, MAX_CHUNK, PROBES_PER_SLOT, DaskExecutor,
-                              Executor, LocalExecutor, SchedulerError, TaskFailed, chunk_limit, chunk_sizes,
-                              executor_for)
+from vrtools.executor import (CHUNK_SECONDS, CHUNKS_PER_SLOT, ENV_VAR, LOCAL_CLUSTER_CONFIG, MAX_CHUNK,
+                              PROBES_PER_SLOT, DaskExecutor, Executor, LocalExecutor, SchedulerError, TaskFailed,
+                              chunk_limit, chunk_sizes, executor_for)
 
 HAVE_DASK = find_spec("distributed") is not None
 needs_dask = pytest.mark.skipif(not HAVE_DASK, reason="distributed is not installed (pip install 'vrtools[dask]')")
@@ -315,6 +315,28 @@ def test_chunks_cover_the_batch_largest_first(total: int, slots: int) -> None:
 
 
 @needs_dask
+def _settings(keys: list[str]) -> list[Any]:
+    import dask
+    return [dask.config.get(k) for k in keys]
+
+
+@needs_dask
+def test_local_cluster_runs_with_its_quiet_settings(local2: DaskExecutor, cluster: Any) -> None:
+    """The local:N cluster's workers run with LOCAL_CLUSTER_CONFIG (no stack sampler, slower health
+    checks: the cluster's own processes share the cores with its workers); a cluster given by
+    address keeps its own settings. (The scheduler runs in this process and read them as it
+    started; this process's configuration is left as it was.)"""
+    import dask
+    keys = sorted(LOCAL_CLUSTER_CONFIG)
+    want = [LOCAL_CLUSTER_CONFIG[k] for k in keys]
+    on_workers = local2.client.run(_settings, keys)
+    assert len(on_workers) == 2 and all(v == want for v in on_workers.values())
+    assert _settings(keys) != want                       # this process's own configuration is untouched
+    assert dask.config.get("distributed.worker.profile.enabled") is True
+    with executor_for(cluster.scheduler_address) as ex:
+        assert all(v != want for v in ex.client.run(_settings, keys).values())
+
+
 def test_no_chunks_without_a_retry(local2: DaskExecutor) -> None:
     """With one attempt a lost chunk would leave its other items none: every item is its own task."""
     results, tasks = _task_count(local2, _crash, [("ok", "", k) for k in range(40)], retries=0)

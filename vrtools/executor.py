@@ -585,6 +585,20 @@ class LocalExecutor(_Base):
 # ----------------------------------------------------------------------------------------------
 # Dask
 
+LOCAL_CLUSTER_CONFIG: dict[str, Any] = {
+    "distributed.worker.profile.enabled": False,          # a 10 ms stack sampler in every worker
+    "distributed.admin.tick.interval": "500ms",           # event-loop health checks, 20 ms by default
+    "distributed.admin.system-monitor.interval": "2s",    # the dashboard's CPU/memory plots, 0.5 s
+    "distributed.worker.memory.monitor-interval": "1s",   # each nanny's look at its worker's memory, 0.1 s
+}
+"""Dask settings of the ``local:N`` cluster vrtools starts itself, whose scheduler, nannies and
+client share the machine's cores with its workers. Idle, the cluster of 2 workers used 4.4-6.8%
+of a core with Dask's defaults and 1.0% with these (psutil over 5 s); a 200-mesh convert and a
+16-tile render on it ran 4-6% faster in every run of an interleaved A/B (bench/RESULTS.md, Scale,
+2026-12-25). They cost the dashboard its profile page and slow its system plots. A cluster given by
+address keeps its own configuration."""
+
+
 def _import_distributed() -> Any:
     """The ``distributed`` module, or a ModuleNotFoundError naming the extra that installs it."""
     try:
@@ -745,9 +759,11 @@ class DaskExecutor(_Base):
         self._closed = False
         try:
             if n_workers is not None:
-                self._cluster = distributed.LocalCluster(
-                    n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                    dashboard_address="127.0.0.1:0", scheduler_port=0)
+                import dask
+                with dask.config.set(LOCAL_CLUSTER_CONFIG):    # read by the servers as they start
+                    self._cluster = distributed.LocalCluster(
+                        n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                        dashboard_address="127.0.0.1:0", scheduler_port=0)
                 self._client = distributed.Client(self._cluster, set_as_default=False)
             else:
                 try:
