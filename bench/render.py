@@ -239,15 +239,20 @@ def main() -> None:
             print(f"equal time {t:.2f} s: our RMSE / Mitsuba {variant} RMSE = {e / np.exp(icpt + slope * np.log(t)):.2f}")
     # at Mitsuba's own points: each of our curves (log-log fit) at the time Mitsuba took
     ours_names = ["ours"] + (["adaptive"] if args.thresholds else [])
-    fits = {}
+    fits, spans = {}, {}
     for name in ours_names:
         pts = [(t, e) for n, _, t, e, *_ in rows if n == name]
         fits[name] = np.polyfit(np.log([t for t, _ in pts]), np.log([e for _, e in pts]), 1)
+        spans[name] = (min(t for t, _ in pts), max(t for t, _ in pts))
+
+    def at(name: str, t: float, e: float) -> str:
+        lo, hi = spans[name]
+        outside = " (extrapolated: measured %.2f-%.2f s)" % (lo, hi) if not lo <= t <= hi else ""
+        return f"{LABELS[name]} {np.exp(np.polyval(fits[name], np.log(t))) / e:.2f}{outside}"
     for variant in args.variants:
         for n, spp, t, e, *_ in rows:
             if n == variant:
-                ratios = ", ".join(f"{LABELS[name]} {np.exp(np.polyval(fits[name], np.log(t))) / e:.2f}"
-                                   for name in ours_names)
+                ratios = ", ".join(at(name, t, e) for name in ours_names)
                 print(f"at Mitsuba {variant} {spp} spp ({t:.2f} s): our RMSE / theirs = {ratios}")
     # time to a target RMSE: the log-log fit of each renderer's (time, RMSE) points, solved for it
     for name in [*ours_names, *args.variants]:
