@@ -28,7 +28,7 @@ import numpy as np
 from ..diagnostics import Diagnostic
 from ..parse import Scene
 from .compile import CompiledScene, compile_scene
-from .film import Film, NoiseFloor, pixel_slice
+from .film import Film, NoiseFloor, halo_pixels, pixel_slice
 from .integrator import PassStats
 from .parallel import AOV_CHANNELS, default_jobs, make_runner, new_aovs
 from ..malloc import tune_malloc
@@ -288,9 +288,8 @@ def _trace_tile(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int]
     :class:`TileResult` (exposure and vignetting applied, values that are not finite zeroed and
     counted), and the number of processes that traced them."""
     x0, y0, x1, y1 = box
-    halo = (min(x1 + 1, cs.width) - max(x0 - 1, 0)) * (min(y1 + 1, cs.height) - max(y0 - 1, 0)) - (x1 - x0) * (y1 - y0)
-    runner = _runner(cs, smp, (x1 - x0) * (y1 - y0) + (halo if smp.noise_threshold is not None else 0), jobs, seed,
-                     max_depth, ld)
+    halo = halo_pixels(box, cs.width, cs.height).size if smp.noise_threshold is not None else 0   # NoiseFloor's
+    runner = _runner(cs, smp, (x1 - x0) * (y1 - y0) + halo, jobs, seed, max_depth, ld)
     try:
         film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, progress, t_start)
     finally:
