@@ -5,7 +5,8 @@ The reference is Mitsuba at --ref-spp (box filter, black non-reflecting light su
 depth), rendered in --ref-parts independent parts whose spread measures its own noise; that noise
 is taken off every image's mean squared error (it adds to all of them alike and pulls every ratio
 towards 1). Reports wall time, RMSE (and the raw one), RMSE without the light's edge pixels,
-relMSE, the image mean against the reference mean (bias), and Mrays/s for ours.
+relMSE, the image mean against the reference mean (bias), and Mrays/s for ours. Every timed
+render, ours and Mitsuba's, is run --best-of times and its fastest time kept.
 
     .venv/bin/python bench/render.py [--spp 4 16 64] [--ref-spp 1024] [--variants scalar_rgb ...]
     .venv/bin/python bench/render.py --scaling [--scaling-spp 32] [--repeat 3] [--jobs 2]   # 1 vs N processes
@@ -35,6 +36,8 @@ import subprocess
 import sys
 import tempfile
 import time
+
+from typing import Any, Callable
 
 import numpy as np
 
@@ -121,6 +124,17 @@ def plot(rows: list[tuple], path: str, title: str = "Cornell box 256x256: error 
     plt.close(fig)
 
 
+def fastest(render: Callable[[], Any], times: int) -> Any:
+    """The result of ``render()`` run ``times`` times whose summary took the least time (the image is
+    the same every time: same seed), so that every renderer's point is its best of as many runs."""
+    best = None
+    for _ in range(max(1, times)):
+        res = render()
+        if best is None or res.summary.time_s < best.summary.time_s:
+            best = res
+    return best
+
+
 def scaling(spp: int, repeat: int, jobs_list: list[int]) -> None:
     """Wall time of the Cornell box at ``spp`` on 1 and more worker processes, alternated
     ``repeat`` times (the fastest kept: the machine may be shared), CPU time of all processes, the
@@ -161,6 +175,8 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--spp", type=int, nargs="+", default=[4, 16, 64])
     ap.add_argument("--ref-spp", type=int, default=1024)
+    ap.add_argument("--best-of", type=int, default=2,
+                    help="Time every render (ours and Mitsuba's) this many times and keep the fastest.")
     ap.add_argument("--ref-parts", type=int, default=4,
                     help="Render the reference as this many independent parts (seeds): their spread "
                          "measures the reference's own noise, which is taken off every RMSE.")
@@ -207,7 +223,7 @@ def main() -> None:
     rows = []
     scene = vrtools.load(SCENE)
     for spp in args.spp:
-        res = render_scene(scene, spp=spp, seed=1, jobs=args.jobs)
+        res = fastest(lambda: render_scene(scene, spp=spp, seed=1, jobs=args.jobs), args.best_of)
         s = res.summary
         img = res.image
         r = metrics(img, ref, mask, ref_var)
@@ -215,7 +231,8 @@ def main() -> None:
         print(f"{'vrtools.render':<22}{spp:>6}{s.time_s:>9.2f}{r[0]:>10.4f}{r[3]:>8.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
               f"{img.mean() / ref.mean():>10.4f}{s.mrays_per_s:>9.2f}")
     for th in args.thresholds:
-        res = render_scene(scene, noise_threshold=th, spp=args.adaptive_max_spp, seed=1, jobs=args.jobs)
+        res = fastest(lambda: render_scene(scene, noise_threshold=th, spp=args.adaptive_max_spp, seed=1,
+                                           jobs=args.jobs), args.best_of)
         s = res.summary
         r = metrics(res.image, ref, mask, ref_var)
         rows.append(("adaptive", round(s.mean_spp), s.time_s, *r))
@@ -224,7 +241,8 @@ def main() -> None:
               f"{r[2]:>10.5f}{res.image.mean() / ref.mean():>10.4f}{s.mrays_per_s:>9.2f}")
     for variant in args.variants:
         for spp in args.spp:
-            img, t = render_mitsuba(variant, spp, seed=7, python=pythons[variant])
+            runs = [render_mitsuba(variant, spp, seed=7, python=pythons[variant]) for _ in range(args.best_of)]
+            img, t = runs[0][0], min(t for _, t in runs)      # the same image each time (same seed)
             r = metrics(img, ref, mask, ref_var)
             rows.append((variant, spp, t, *r))
             print(f"{'mitsuba ' + variant:<22}{spp:>6}{t:>9.2f}{r[0]:>10.4f}{r[3]:>8.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
