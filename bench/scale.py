@@ -176,8 +176,9 @@ def render_row(spec: tuple[str | None, int | None], scene: str, tiles: int, widt
 
 
 def workloads(args: argparse.Namespace, specs: list[tuple[str, tuple[str | None, int | None], bool]],
-              anchors: dict[str, Any]) -> list[list[str]]:
-    """The batch rows for ``specs``, the first of which is the anchor (one process). The specs
+              anchors: dict[str, Any], control_rows: bool = False) -> list[list[str]]:
+    """The batch rows for ``specs``, the first of which is the anchor (one process), and with
+    ``control_rows`` the control's (``_machine.control`` on 1 and ``--workers`` processes). The specs
     run in turn ``--work-repeat`` times (interleaved, so that a machine that slows down or speeds
     up during the run shifts every row alike) and each row shows its best run; speed-ups are
     against this call's anchor. The first call's .vrmesh files and image are kept in ``anchors``
@@ -196,6 +197,12 @@ def workloads(args: argparse.Namespace, specs: list[tuple[str, tuple[str | None,
         judged = name != specs[0][0] and not name.endswith(COLD) and name != ONE_CORE   # shown, not judged
         return [batch, name, f"{took:.2f}", f"{took / tasks * 1e3:.1f}", f"{anchor / took:.2f}x" if judged else "",
                 ">= 1.8x" if judged else "", ("PASS" if anchor / took >= 1.8 else "FAIL") if judged else ""]
+
+    def batch_rows(batch: str, times: dict[str, list[float]], tasks: int) -> list[list[str]]:
+        """Every spec's best run against the anchor's, then the parallel rows against the 1-core run."""
+        anchor = min(times[specs[0][0]])
+        return ([row(batch, name, min(times[name]), anchor, tasks) for name, _, _ in specs]
+                + against_one_core(batch, times, tasks))
 
     def against_one_core(batch: str, times: dict[str, list[float]], tasks: int) -> list[list[str]]:
         """The parallel rows again, against the 1-core run: the scaling from 1 core to 2."""
@@ -221,11 +228,7 @@ def workloads(args: argparse.Namespace, specs: list[tuple[str, tuple[str | None,
                     _, diff, errors = filecmp.cmpfiles(reference, out, names, shallow=False)
                     if diff or errors or sorted(os.listdir(out)) != names:
                         raise SystemExit(f"{name}: the .vrmesh files differ from the anchor's: {(diff + errors)[:3]}")
-        anchor = min(times[specs[0][0]])
-        batch = f"convert {args.meshes} meshes ({args.mesh_triangles} tri)"
-        for name, _, _ in specs:
-            rows.append(row(batch, name, min(times[name]), anchor, args.meshes))
-        rows += against_one_core(batch, times, args.meshes)
+        rows += batch_rows(f"convert {args.meshes} meshes ({args.mesh_triangles} tri)", times, args.meshes)
     if args.tiles:
         scene = os.path.join(os.path.dirname(HERE), "fixtures", "render", "cornell.vrscene")
         times = {name: [] for name, _, _ in specs}
@@ -237,12 +240,9 @@ def workloads(args: argparse.Namespace, specs: list[tuple[str, tuple[str | None,
                     anchors["image"] = result.image
                 elif not np.array_equal(result.image, anchors["image"]):
                     raise SystemExit(f"{name}: the tiled image differs from the anchor's")
-        anchor = min(times[specs[0][0]])
-        batch = f"render {args.tiles} tiles ({args.render_width}x{args.render_width}, {args.render_spp} spp)"
-        for name, _, _ in specs:
-            rows.append(row(batch, name, min(times[name]), anchor, args.tiles))
-        rows += against_one_core(batch, times, args.tiles)
-    if args.control:
+        rows += batch_rows(f"render {args.tiles} tiles ({args.render_width}x{args.render_width}, {args.render_spp} spp)",
+                           times, args.tiles)
+    if control_rows:
         times = {"1 process": [], f"{args.workers} processes": []}
         for _ in range(args.work_repeat):
             times["1 process"].append(control(1))
@@ -343,7 +343,7 @@ def main() -> None:
     work = workloads(args, [(ANCHOR, ("processes", 1), False),
                             (ONE_CORE, (PINNED, 1), False),
                             (f"{args.workers} local processes ({pool_start})", ("processes", args.workers), False)],
-                     anchors)
+                     anchors, control_rows=args.control)
     specs: list[tuple[str, tuple[str | None, int | None], bool]] = [
         ("in-process (anchor)", ("processes", 1), False),
         (f"local pool, {args.workers} processes", ("processes", args.workers), False),
@@ -372,7 +372,6 @@ def main() -> None:
 
     if have_dask:
         dask = (f"local:{args.workers}", None)
-        args.control = False          # once is enough
         dask_work = workloads(args, [(ANCHOR_AGAIN, ("processes", 1), False),
                                      (ONE_CORE, (PINNED, 1), False),
                                      (f"Dask local:{args.workers}{COLD}", dask, False),
