@@ -40,7 +40,7 @@ def _film(values: list[list[float]], n: int) -> Film:
 def test_a_quiet_pixel_beside_a_noisy_one_is_judged_by_the_neighbour() -> None:
     film = _film([[0.0, 0.0, 0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]], 16)
     guard = NoiseFloor((0, 0, 3, 3), 3, 3)
-    guard.settle(film)
+    guard.settle(film, 16)
     own = film.noise(np.arange(9))
     guarded = guard.noise(film, np.arange(9))
     assert own[4] == 0.0 and guarded[4] == own[2] > 0                # the centre touches the noisy corner

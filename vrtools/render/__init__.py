@@ -28,7 +28,7 @@ import numpy as np
 from ..diagnostics import Diagnostic
 from ..parse import Scene
 from .compile import CompiledScene, compile_scene
-from .film import Film, NoiseFloor, halo_pixels, pixel_slice
+from .film import Film, NoiseFloor, pixel_slice
 from .integrator import PassStats
 from .parallel import AOV_CHANNELS, default_jobs, make_runner, new_aovs
 from ..malloc import tune_malloc
@@ -211,10 +211,12 @@ class TileResult:
 
 
 def _sample(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], seed: int, runner: object,
-            progress: RenderProgress | None, t_start: float) -> tuple[Film, dict[str, np.ndarray], int, str, PassStats]:
+            guard: NoiseFloor | None, progress: RenderProgress | None,
+            t_start: float) -> tuple[Film, dict[str, np.ndarray], int, str, PassStats]:
     """The render loop over the pixels of ``box``: rounds (round_ends) of passes over the active
-    pixels, the noise judged at round ends. Returns the region's film and AOV sums, the passes
-    done, what stopped it and the statistics."""
+    pixels, the noise judged at round ends by ``guard`` (given with a noise threshold; its halo is
+    traced for the passes before the first check). Returns the region's film and AOV sums, the
+    passes done, what stopped it and the statistics."""
     x0, y0, x1, y1 = box
     w = cs.width
     yy, xx = np.mgrid[y0:y1, x0:x1]
@@ -225,15 +227,12 @@ def _sample(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], se
     stats = PassStats()
     threshold, limit = smp.noise_threshold, smp.time_limit
     check_at = smp.check_at()
-    guard = NoiseFloor(box, w, cs.height) if threshold is not None else None
     stopped, passes = "spp", 0
     for end in round_ends(smp):
         k = end - passes
         data, st = runner.run(gid[active], passes, k)   # type: ignore[attr-defined]
         at = pixel_slice(active)
-        film.sum[at] += data[:, 0:3]
-        film.sum2[at] += data[:, 3:6]
-        film.n[at] += k
+        film.add_round(at, data, k)
         col = 6
         for key, c in AOV_CHANNELS.items():
             aov_sum[key][at] += data[:, col:col + c]
@@ -242,12 +241,12 @@ def _sample(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], se
         stats.nonfinite += st.nonfinite
         if guard is not None and guard.halo.size and passes < check_at:
             halo, _ = runner.run(guard.halo, passes, k)   # type: ignore[attr-defined]
-            guard.add(halo, k)
+            guard.ring.add_round(slice(None), halo, k)
         passes = end
         elapsed = perf_counter() - t_start
         if guard is not None and passes >= check_at:
             if guard.floor is None:
-                guard.settle(film)
+                guard.settle(film, passes)
             active = active[guard.noise(film, active) >= threshold]
             if not active.size:
                 stopped = "noise"
@@ -288,10 +287,11 @@ def _trace_tile(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int]
     :class:`TileResult` (exposure and vignetting applied, values that are not finite zeroed and
     counted), and the number of processes that traced them."""
     x0, y0, x1, y1 = box
-    halo = halo_pixels(box, cs.width, cs.height).size if smp.noise_threshold is not None else 0   # NoiseFloor's
+    guard = NoiseFloor(box, cs.width, cs.height) if smp.noise_threshold is not None else None
+    halo = guard.halo.size if guard is not None else 0     # the runner traces the guard's halo too
     runner = _runner(cs, smp, (x1 - x0) * (y1 - y0) + halo, jobs, seed, max_depth, ld)
     try:
-        film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, progress, t_start)
+        film, aov_sum, passes, stopped, stats = _sample(cs, smp, box, seed, runner, guard, progress, t_start)
     finally:
         runner.close()   # type: ignore[attr-defined]
     th, tw = y1 - y0, x1 - x0

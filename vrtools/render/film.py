@@ -28,6 +28,13 @@ class Film:
         self.sum2[at] += values * values
         self.n[at] += 1
 
+    def add_round(self, at: np.ndarray | slice, data: np.ndarray, k: int) -> None:
+        """One round of ``k`` passes for the pixels ``at``: ``data`` holds their radiance sums and
+        squared sums over those passes in its first 6 columns (parallel.trace_pixels' layout)."""
+        self.sum[at] += data[:, 0:3]
+        self.sum2[at] += data[:, 3:6]
+        self.n[at] += k
+
     def mean(self) -> np.ndarray:
         n = np.maximum(self.n, 1)[:, None]
         return (self.sum / n).reshape(self.height, self.width, 3)
@@ -40,21 +47,15 @@ class Film:
         return np.where(n > 1, var / np.maximum(n, 1), 0.0).reshape(self.height, self.width, 3)
 
     def noise(self, pix: np.ndarray) -> np.ndarray:
-        """Noise of the listed pixels (:func:`luminance_noise` of their own samples)."""
-        return luminance_noise(self.sum[pix], self.sum2[pix], self.n[pix])
-
-
-def luminance_noise(s: np.ndarray, s2: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """Noise of pixels whose samples have per-channel sums ``s`` and squared sums ``s2`` over ``n``
-    samples: the standard error of the luminance mean, measured in a square-root (gamma 2) space so
-    that dark pixels need an absolute, bright ones a relative accuracy."""
-    n = np.asarray(n).astype(np.float64)
-    lum_s = s.mean(axis=1)
-    lum_s2 = s2.mean(axis=1)  # upper bound of E[lum^2] (Cauchy-Schwarz): conservative
-    m = lum_s / np.maximum(n, 1)
-    var = np.maximum(lum_s2 / np.maximum(n, 1) - m * m, 0.0) * n / np.maximum(n - 1, 1)
-    se = np.sqrt(var / np.maximum(n, 1))
-    return se / (2.0 * np.sqrt(np.maximum(m, 1e-4)))
+        """Noise of the listed pixels: the standard error of the luminance mean, measured in a
+        square-root (gamma 2) space so that dark pixels need an absolute, bright ones a relative accuracy."""
+        n = self.n[pix].astype(np.float64)
+        lum_s = self.sum[pix].mean(axis=1)
+        lum_s2 = self.sum2[pix].mean(axis=1)  # upper bound of E[lum^2] (Cauchy-Schwarz): conservative
+        m = lum_s / np.maximum(n, 1)
+        var = np.maximum(lum_s2 / np.maximum(n, 1) - m * m, 0.0) * n / np.maximum(n - 1, 1)
+        se = np.sqrt(var / np.maximum(n, 1))
+        return se / (2.0 * np.sqrt(np.maximum(m, 1e-4)))
 
 
 def halo_pixels(box: tuple[int, int, int, int], width: int, height: int) -> np.ndarray:
@@ -80,33 +81,25 @@ class NoiseFloor:
         self.box = box
         self.width = width
         self.halo = halo_pixels(box, width, height)
-        self.sum = np.zeros((self.halo.size, 3))
-        self.sum2 = np.zeros((self.halo.size, 3))
-        self.n = np.zeros(self.halo.size, np.int64)
+        self.ring = Film(self.halo.size, 1)       # the halo's samples, in the order of ``halo``
         self.floor: np.ndarray | None = None     # per box pixel, at ``at`` samples
         self.at = 0
 
-    def add(self, data: np.ndarray, k: int) -> None:
-        """The halo's sums of one round of ``k`` passes (columns as the film's: radiance, its square)."""
-        self.sum += data[:, 0:3]
-        self.sum2 += data[:, 3:6]
-        self.n += k
-
-    def settle(self, film: Film) -> None:
-        """Fix the floor from the film and the halo, all at the first check's sample count."""
+    def settle(self, film: Film, at: int) -> None:
+        """Fix the floor from the box's film and the ring, both at ``at`` samples (the first check)."""
         x0, y0, x1, y1 = self.box
         th, tw = y1 - y0, x1 - x0
         grid = np.full((th + 2, tw + 2), -np.inf)          # -inf: outside the image
         grid[1:-1, 1:-1] = film.noise(np.arange(th * tw)).reshape(th, tw)
         if self.halo.size:
             hy, hx = np.divmod(self.halo, self.width)
-            grid[hy - y0 + 1, hx - x0 + 1] = luminance_noise(self.sum, self.sum2, self.n)
+            grid[hy - y0 + 1, hx - x0 + 1] = self.ring.noise(np.arange(self.halo.size))
         most = grid[1:-1, 1:-1].copy()
         for dy in (0, 1, 2):
             for dx in (0, 1, 2):
                 np.maximum(most, grid[dy:dy + th, dx:dx + tw], out=most)
         self.floor = most.reshape(-1)
-        self.at = int(film.n.max()) if film.n.size else 0
+        self.at = at
 
     def noise(self, film: Film, pix: np.ndarray) -> np.ndarray:
         """The guarded noise of the listed box pixels: their own, or the floor if that is larger."""
