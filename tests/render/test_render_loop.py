@@ -36,10 +36,35 @@ def test_image_does_not_depend_on_processes_or_chunks(monkeypatch: pytest.Monkey
     monkeypatch.setattr(P, "CHUNK", 997)              # odd chunks cut passes and pixels anywhere
     _same(one, render_compiled(cs, spp=6, seed=4))
     monkeypatch.setattr(P, "CHUNK", 262144)
+    monkeypatch.setattr(P, "WAVE", 300)               # short waves: the round is cut into 9 pieces
     runner = P.ProcessRunner(cs, 64, 4, 2, 48 * 40)    # two forked workers, whatever the render's size
     monkeypatch.setattr(P, "make_runner", lambda *a, **k: runner)
     monkeypatch.setattr(R, "make_runner", lambda *a, **k: runner)
     _same(one, render_compiled(cs, spp=6, seed=4, jobs=2))
+
+
+def test_runners_report_progress_within_a_round(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A fixed-spp render is one round: both runners say how much of it is done as chunks (this
+    process) or pieces (workers) finish, rising to 1, and the render's progress callback hears it."""
+    cs = compile_scene(vrtools.load(CORNELL), width=32, height=24)
+    pixels = np.arange(32 * 24)
+    monkeypatch.setattr(P, "CHUNK", 1000)
+    local: list[float] = []
+    P.LocalRunner(cs, 64, 1).run(pixels, 0, 5, local.append)
+    assert local == sorted(local) and len(local) == 4 and local[-1] == 1.0     # 3840 samples, 4 chunks
+    monkeypatch.setattr(P, "WAVE", 256)
+    runner = P.ProcessRunner(cs, 64, 1, 2, pixels.size)
+    try:
+        pieces: list[float] = []
+        runner.run(pixels, 0, 5, pieces.append)
+    finally:
+        runner.close()
+    assert len(pieces) == len(P.round_pieces(pixels.size, 5, 2)) - 1 > 2
+    assert pieces == sorted(pieces) and pieces[-1] == 1.0
+    calls: list[tuple[str, float, str]] = []
+    render_compiled(cs, spp=5, seed=1, progress=lambda *a: calls.append(a))
+    sampling = [f for stage, f, _ in calls if stage == "sampling"]
+    assert len(sampling) >= 4 and sampling == sorted(sampling) and 0 < sampling[0] < sampling[-1] < 1
 
 
 @pytest.mark.parametrize("adaptive", [False, True])
@@ -81,13 +106,32 @@ def test_every_pixel_gets_every_pass() -> None:
 
 
 def test_round_ends_depend_on_the_settings_only() -> None:
-    assert list(R.round_ends(Sampling(max_spp=16))) == [1, 2, 4, 8, 16]
-    assert list(R.round_ends(Sampling(max_spp=40))) == [1, 2, 4, 8, 16, 32, 40]
+    # nothing is judged before the first check: a fixed count is one round, an adaptive render's
+    # first round ends at the first check, then each adds at most a quarter
+    assert list(R.round_ends(Sampling(max_spp=16))) == [16]
+    assert list(R.round_ends(Sampling(max_spp=40))) == [40]
     ends = list(R.round_ends(Sampling(max_spp=1000, noise_threshold=0.01, first_check=12)))
-    assert ends[:5] == [1, 2, 4, 8, 12] and ends[-1] == 1000          # the first check is a round end
-    assert all(b - a <= max(1, a // 4) for a, b in zip(ends[4:], ends[5:]))   # then at most a quarter more
+    assert ends[0] == 12 and ends[-1] == 1000
+    assert all(b - a <= max(1, a // 4) for a, b in zip(ends, ends[1:]))
+    # a time limit is checked at round ends: the rounds double from 1 up to 16 passes
     timed = R.round_ends(Sampling(max_spp=None, time_limit=1.0))
     assert [next(timed) for _ in range(8)] == [1, 2, 4, 8, 16, 20, 25, 31]
+    timed_adaptive = list(R.round_ends(Sampling(max_spp=100, noise_threshold=0.01, first_check=12, time_limit=5.0)))
+    assert timed_adaptive[:5] == [1, 2, 4, 8, 12] and timed_adaptive[-1] == 100
+
+
+def test_round_pieces_cover_the_round_and_balance_it() -> None:
+    """A round's pixels are cut into contiguous pieces covering each pixel once: one a worker for a
+    small round, up to PIECES_PER_JOB a worker for a big one, none shorter than a wave."""
+    for a, k, jobs in [(65536, 1, 2), (65536, 32, 2), (65536, 256, 4), (100, 3, 2), (7, 1, 8), (40000, 1, 2)]:
+        edges = P.round_pieces(a, k, jobs)
+        assert edges[0] == 0 and edges[-1] == a and np.all(np.diff(edges) > 0)
+        pieces = len(edges) - 1
+        assert pieces <= jobs * P.PIECES_PER_JOB
+        if pieces > 1:
+            assert np.diff(edges).min() * k >= P.WAVE
+    assert len(P.round_pieces(65536, 1, 2)) - 1 == 2                   # two waves: one a worker
+    assert len(P.round_pieces(65536, 32, 2)) - 1 == 2 * P.PIECES_PER_JOB  # 64 waves: eight a worker
 
 
 class _EchoTracer:

@@ -38,8 +38,8 @@ from .safety import RenderTooLarge, check_render_memory, quiet_numpy, zero_nonfi
 from .sampling import DEFAULT_SPP, MIN_NOISE_SAMPLES, EndlessRender, Sampling, command_line, refuse_endless
 
 RenderProgress = Callable[[str, float, str], None]
-"""``progress(stage, fraction, detail)``: "compiling" at 0 (render_scene), then after every round of
-passes "sampling" (fraction 0..1, non-decreasing, below 1), and once at the end "done" at 1.0: the
+"""``progress(stage, fraction, detail)``: "compiling" at 0 (render_scene), then while and after
+rounds of passes are traced "sampling" (fraction 0..1, non-decreasing, below 1), and once at the end "done" at 1.0: the
 call of a :class:`vrtools.progress.ProgressBar`."""
 
 MIN_ADAPTIVE_SPP = MIN_NOISE_SAMPLES   # passes before the first noise check when the scene does not say
@@ -120,15 +120,22 @@ class RenderResult:
 
 def round_ends(smp: Sampling) -> Iterator[int]:
     """The pass counts at which rounds end, a function of the sampling settings only (so the same
-    for any split of the image): doubling from 1 up to the first noise check (itself a round end;
-    16 passes with a time limit), then a quarter more each round -- a converged pixel or the time
-    limit is overshot by about 25% at most -- never past the maximum. Without a threshold or a
-    time limit the doubling goes on to the maximum."""
+    for any split of the image). Nothing is judged before the first noise check, so the first round
+    runs up to it in one go (all the passes when there is no noise threshold); with a time limit,
+    which is checked at round ends, the rounds double from 1 up to 16 passes instead. After the
+    first check each round adds a quarter more -- a converged pixel or the time limit is overshot
+    by about 25% at most -- never past the maximum. Progress is reported within rounds
+    (:meth:`vrtools.render.parallel.LocalRunner.run`), so one long round still shows it."""
     cap = smp.max_spp if smp.max_spp is not None else 1 << 40
     check = smp.check_at() if smp.adaptive else MIN_NOISE_SAMPLES if smp.time_limit is not None else cap
     done = 0
     while done < cap:
-        nxt = min(2 * done if done else 1, check) if done < check else done + max(1, done // 4)
+        if done >= check:
+            nxt = done + max(1, done // 4)
+        elif smp.time_limit is not None:
+            nxt = min(2 * done if done else 1, check)
+        else:
+            nxt = check
         nxt = min(max(nxt, done + 1), cap)
         yield nxt
         done = nxt
@@ -228,9 +235,16 @@ def _sample(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], se
     threshold, limit = smp.noise_threshold, smp.time_limit
     check_at = smp.check_at()
     stopped, passes = "spp", 0
+
+    def report(done: float) -> None:
+        """Progress at ``done`` passes (fractional within a round)."""
+        if progress is not None:
+            progress("sampling", *_progress(done, smp.max_spp, limit, threshold, perf_counter() - t_start,
+                                            int(active.size), gid.size, runner.rays))   # type: ignore[attr-defined]
     for end in round_ends(smp):
         k = end - passes
-        data, st = runner.run(gid[active], passes, k)   # type: ignore[attr-defined]
+        within = None if progress is None else (lambda f, p0=passes, k=k: report(p0 + f * k))
+        data, st = runner.run(gid[active], passes, k, within)   # type: ignore[attr-defined]
         at = pixel_slice(active)
         film.add_round(at, data, k)
         col = 6
@@ -251,9 +265,7 @@ def _sample(cs: CompiledScene, smp: Sampling, box: tuple[int, int, int, int], se
             if not active.size:
                 stopped = "noise"
                 break
-        if progress is not None:
-            progress("sampling", *_progress(passes, smp.max_spp, limit, threshold, elapsed,
-                                            int(active.size), gid.size, runner.rays))   # type: ignore[attr-defined]
+        report(passes)
         if limit is not None and elapsed >= limit:
             stopped = "time"
             break
@@ -391,7 +403,7 @@ def _render(cs: CompiledScene, *, spp: int | None, time_limit: float | None, noi
     return res
 
 
-def _progress(passes: int, spp: int | None, time_limit: float | None, noise_threshold: float | None,
+def _progress(passes: float, spp: int | None, time_limit: float | None, noise_threshold: float | None,
               elapsed: float, active: int, region_px: int, rays: int) -> tuple[float, str]:
     """(fraction done, detail) after a round: the furthest of the passes against ``spp``, the time
     against ``time_limit`` and the converged pixels against the region (each one non-decreasing),
@@ -406,7 +418,7 @@ def _progress(passes: int, spp: int | None, time_limit: float | None, noise_thre
     if noise_threshold is not None:
         fractions.append(1.0 - active / max(region_px, 1))
     rem = f", ~{max(0.0, min(left)):.0f} s left" if left else ""
-    detail = f"{passes} spp, {active} px active, {rays / max(elapsed, 1e-9) / 1e6:.2f} Mrays/s{rem}"
+    detail = f"{passes:.0f} spp, {active} px active, {rays / max(elapsed, 1e-9) / 1e6:.2f} Mrays/s{rem}"
     return min(max(fractions, default=0.0), 0.999), detail
 
 

@@ -18,7 +18,7 @@ import mmap
 import os
 import signal
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -71,12 +71,18 @@ class Sums:
     rays: int = 0
 
 
+Report = Callable[[float], None]
+"""``report(fraction)``: the share (0..1) of a round's samples traced so far, called as chunks or
+pieces of it finish (the render's progress within a round)."""
+
+
 def trace_pixels(tracer: Tracer, pixels: np.ndarray, first: int, k: int, width: int, seed: int,
-                 pixel_filter: Any = None, out: np.ndarray | None = None, low_discrepancy: bool = True) -> Sums:
+                 pixel_filter: Any = None, out: np.ndarray | None = None, low_discrepancy: bool = True,
+                 report: Report | None = None) -> Sums:
     """Passes ``first`` .. ``first + k - 1`` of the (global, increasing) ``pixels`` of an image
     ``width`` wide: each pixel's sums over those passes, added in pass order from zero (into
     ``out``, shape (a, WIDTH), when given). Samples are traced in chunks of at most CHUNK, pass by
-    pass (several passes per chunk when there are few pixels)."""
+    pass (several passes per chunk when there are few pixels); ``report`` hears after each one."""
     a = pixels.size
     data = np.zeros((a, WIDTH)) if out is None else out
     data[:] = 0.0
@@ -106,6 +112,8 @@ def trace_pixels(tracer: Tracer, pixels: np.ndarray, first: int, k: int, width: 
         for s, e in zip(np.concatenate([[0], cuts]), np.concatenate([cuts, [flat.size]])):
             at = pixel_slice(pos[s:e])                   # consecutive positions: a slice
             data[at] += cols[s:e]
+        if report is not None:
+            report(hi / total)
     return Sums(data, stats, tracer.accel.rays - rays0)
 
 
@@ -121,9 +129,12 @@ class LocalRunner:
         self.cs, self.seed, self.ld = cs, seed, low_discrepancy
         self.rays = 0
 
-    def run(self, pixels: np.ndarray, first: int, k: int) -> tuple[np.ndarray, PassStats]:
+    def run(self, pixels: np.ndarray, first: int, k: int,
+            report: Report | None = None) -> tuple[np.ndarray, PassStats]:
+        """Passes ``first`` .. ``first + k - 1`` of ``pixels`` (global ids, increasing): their sums,
+        rows in the order of ``pixels``, and the statistics; ``report`` hears as chunks finish."""
         s = trace_pixels(self.tracer, pixels, first, k, self.cs.width, self.seed, self.cs.pixel_filter,
-                         low_discrepancy=self.ld)
+                         low_discrepancy=self.ld, report=report)
         self.rays += s.rays
         return s.data, s.stats
 
@@ -179,20 +190,37 @@ def _worker_init() -> None:
 
 
 
-def _worker_task(task: tuple[int, int, int, int]) -> tuple[int, int, int]:
+def _worker_task(task: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
     from .safety import quiet_numpy
     lo, hi, first, k = task
     st = _FORKED
     with quiet_numpy():
         s = trace_pixels(st["tracer"], st["pixels"][lo:hi], first, k, st["cs"].width, st["seed"],
                          st["cs"].pixel_filter, out=st["sums"][lo:hi], low_discrepancy=st["ld"])
-    return s.stats.paths, s.stats.nonfinite, s.rays
+    return s.stats.paths, s.stats.nonfinite, s.rays, hi - lo
+
+
+PIECE_WAVES = 4
+"""A worker's piece of a round is at least this many waves of samples (smaller pieces leave the
+tracer's vector operations short), and a round is cut into at most PIECES_PER_JOB pieces a worker."""
+PIECES_PER_JOB = 8
+
+
+def round_pieces(a: int, k: int, jobs: int) -> np.ndarray:
+    """Where a round of ``k`` passes over ``a`` pixels is cut for ``jobs`` workers (piece i is pixels
+    edges[i]..edges[i + 1]): one piece a worker at least (when each gets a wave), up to
+    PIECES_PER_JOB a worker when the pieces stay PIECE_WAVES waves long, so that a worker slowed by
+    a busy machine takes fewer pieces instead of holding up the round's end."""
+    samples = a * k
+    pieces = max(jobs, min(jobs * PIECES_PER_JOB, samples // (PIECE_WAVES * WAVE)))
+    pieces = max(1, min(pieces, samples // WAVE, a))
+    return np.linspace(0, a, pieces + 1).astype(np.int64)
 
 
 class ProcessRunner:
     """Rounds traced by ``jobs`` forked worker processes. Each round's active pixels are cut into
-    contiguous pieces, one per worker; a piece's sums are the same whoever traces it, so the image
-    does not depend on ``jobs``."""
+    contiguous pieces (:func:`round_pieces`) that the workers take as they become free; a piece's
+    sums are the same whoever traces it, so the image does not depend on ``jobs``."""
 
     def __init__(self, cs: Any, max_depth: int, seed: int, jobs: int, n_pixels: int,
                  low_discrepancy: bool = True) -> None:
@@ -207,19 +235,22 @@ class ProcessRunner:
         _FORKED.update(cs=cs, tracer=tracer, seed=seed, ld=low_discrepancy, pixels=self.pixels, sums=self.sums)
         self.pool = mp.get_context("fork").Pool(jobs, initializer=_worker_init)
 
-    def run(self, pixels: np.ndarray, first: int, k: int) -> tuple[np.ndarray, PassStats]:
+    def run(self, pixels: np.ndarray, first: int, k: int,
+            report: Report | None = None) -> tuple[np.ndarray, PassStats]:
+        """As :meth:`LocalRunner.run`; ``report`` hears as pieces finish."""
         a = pixels.size
         self.pixels[:a] = pixels
-        # one piece per worker (a round's pixels all take the same passes, so the work is even);
-        # fewer when a piece would be too small to fill the tracer's waves
-        pieces = max(1, min(self.jobs, a * k // WAVE))
-        edges = np.linspace(0, a, pieces + 1).astype(np.int64)
-        tasks = [(int(edges[i]), int(edges[i + 1]), first, k) for i in range(pieces) if edges[i + 1] > edges[i]]
+        edges = round_pieces(a, k, self.jobs)
+        tasks = [(int(lo), int(hi), first, k) for lo, hi in zip(edges[:-1], edges[1:]) if hi > lo]
         stats = PassStats()
-        for paths, nonfinite, rays in self.pool.imap_unordered(_worker_task, tasks):
+        done = 0
+        for paths, nonfinite, rays, traced in self.pool.imap_unordered(_worker_task, tasks):
             stats.paths += paths
             stats.nonfinite += nonfinite
             self.rays += rays
+            done += traced
+            if report is not None:
+                report(done / a)
         return self.sums[:a], stats
 
     def close(self) -> None:
@@ -247,5 +278,6 @@ def make_runner(cs: Any, *, jobs: int, max_depth: int, seed: int, n_pixels: int,
     return LocalRunner(cs, max_depth, seed, low_discrepancy)
 
 
-__all__ = ["AOV_CHANNELS", "CHUNK", "LENS", "LocalRunner", "MIN_PARALLEL_SAMPLES", "ProcessRunner", "R2", "Sums", "WAVE", "WIDTH",
-           "camera_u", "default_jobs", "make_runner", "new_aovs", "trace_pixels"]
+__all__ = ["AOV_CHANNELS", "CHUNK", "LENS", "LocalRunner", "MIN_PARALLEL_SAMPLES", "PIECES_PER_JOB", "PIECE_WAVES",
+           "ProcessRunner", "R2", "Report", "Sums", "WAVE", "WIDTH", "camera_u", "default_jobs", "make_runner", "new_aovs",
+           "round_pieces", "trace_pixels"]
