@@ -135,12 +135,53 @@ def fastest(render: Callable[[], Any], times: int) -> Any:
     return best
 
 
+_ALONE: dict[str, Any] = {}     # what a forked process of independent() renders with
+
+
+def _alone_start(cs: Any, barrier: Any) -> None:
+    """Pool initializer of :func:`independent`: a tracer of the process's own (its own BVH), warmed."""
+    from vrtools.render.parallel import LocalRunner, limit_blas_threads
+    limit_blas_threads(1)
+    runner = LocalRunner(cs, 64, 1)
+    pixels = np.arange(cs.width * cs.height)
+    runner.run(pixels[:4096], 0, 1)
+    _ALONE.update(runner=runner, pixels=pixels, barrier=barrier)
+
+
+def _alone_render(passes: tuple[int, int]) -> float:
+    """Seconds for passes ``first .. first + k - 1`` of the whole image, started together with the
+    other processes' (the barrier), so that each process takes exactly one share."""
+    first, k = passes
+    _ALONE["barrier"].wait()
+    t = time.perf_counter()
+    _ALONE["runner"].run(_ALONE["pixels"], first, k)
+    return time.perf_counter() - t
+
+
+def independent(cs: Any, spp: int, jobs: int) -> float:
+    """Wall time of ``jobs`` independent renders at once, each in a process of its own with its own
+    tracer and BVH, sharing nothing, together tracing the ``spp`` passes of the image (``jobs`` 1:
+    this process alone). Against 1 process it is the speed-up the machine gives this workload's
+    NumPy and embree code with no coordination at all, the ceiling of any split over processes."""
+    import multiprocessing as mp
+    if jobs == 1:
+        ctx = mp.get_context("fork")
+        _alone_start(cs, ctx.Barrier(1))
+        return _alone_render((0, spp))
+    ctx = mp.get_context("fork")
+    barrier = ctx.Barrier(jobs)
+    shares = [(i * spp // jobs, (i + 1) * spp // jobs - i * spp // jobs) for i in range(jobs)]
+    with ctx.Pool(jobs, initializer=_alone_start, initargs=(cs, barrier)) as pool:
+        return max(pool.map(_alone_render, shares, chunksize=1))
+
+
 def scaling(spp: int, repeat: int, jobs_list: list[int]) -> None:
     """Wall time of the Cornell box at ``spp`` on 1 and more worker processes, alternated
     ``repeat`` times (the fastest kept: the machine may be shared), CPU time of all processes, the
     speed-up against 1 process, and whether the images are the same bit for bit. Beside each, a
     control: the same number of processes running pure-Python arithmetic, which shows how far the
-    machine itself lets 2 busy processes go (a shared VM's cores are not always two whole cores)."""
+    machine itself lets 2 busy processes go (a shared VM's cores are not always two whole cores),
+    and the same render traced by independent processes sharing nothing (:func:`independent`)."""
     import resource
 
     def cpu() -> float:
@@ -149,6 +190,7 @@ def scaling(spp: int, repeat: int, jobs_list: list[int]) -> None:
     cs = compile_scene(vrtools.load(SCENE))
     best: dict[int, tuple[float, float]] = {}
     ctrl: dict[int, float] = {}
+    alone: dict[int, float] = {}
     images: dict[int, np.ndarray] = {}
     for _ in range(repeat):
         for jobs in jobs_list:
@@ -159,16 +201,20 @@ def scaling(spp: int, repeat: int, jobs_list: list[int]) -> None:
                 best[jobs] = (wall, used)
             images[jobs] = res.image
             ctrl[jobs] = min(ctrl.get(jobs, float("inf")), control(jobs))
+            alone[jobs] = min(alone.get(jobs, float("inf")), independent(cs, spp, jobs))
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"scaling: Cornell box 256x256, {spp} spp, best of {repeat} (load average {load:.2f} at the end)")
-    print(f"{'processes':>10}{'wall s':>9}{'cpu s':>9}{'speed-up':>10}{'same image':>12}{'control s':>11}{'control speed-up':>18}")
-    w1, c1 = best[jobs_list[0]][0], ctrl[jobs_list[0]]
+    print(f"{'processes':>10}{'wall s':>9}{'cpu s':>9}{'speed-up':>10}{'same image':>12}{'control s':>11}{'control speed-up':>18}"
+          f"{'independent s':>15}{'independent speed-up':>22}")
+    w1, c1, a1 = best[jobs_list[0]][0], ctrl[jobs_list[0]], alone[jobs_list[0]]
     for jobs in jobs_list:
         wall, used = best[jobs]
         same = np.array_equal(images[jobs], images[jobs_list[0]])
         # the control does ``jobs`` times the work of one process
         print(f"{jobs:>10}{wall:>9.2f}{used:>9.2f}{w1 / wall:>10.2f}{'yes' if same else 'NO':>12}"
-              f"{ctrl[jobs]:>11.2f}{jobs * c1 / ctrl[jobs]:>18.2f}")
+              f"{ctrl[jobs]:>11.2f}{jobs * c1 / ctrl[jobs]:>18.2f}{alone[jobs]:>15.2f}{a1 / alone[jobs]:>22.2f}")
+    print("control: pure-Python arithmetic, no memory traffic; independent: the same passes traced by processes "
+          "that share nothing (their own tracer and BVH), the ceiling of any split over processes")
 
 
 def main() -> None:
