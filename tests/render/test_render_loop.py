@@ -339,3 +339,39 @@ def test_cli_jobs_write_the_same_bytes(tmp_path) -> None:
         assert json.loads(stdout)["jobs"] == jobs
         outs.append(out.read_bytes())
     assert outs[0] == outs[1]
+
+
+def test_tiles_of_a_scene_share_one_tracer(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every tile a worker renders of one compiled scene uses the same tracer and BVH (building one
+    per tile would cost a million-triangle scene ~1.3 s a tile); a new compile gets its own."""
+    import vrtools.render.integrator as I
+    built: list[int] = []
+    real = I.Accel
+
+    def counting(*a, **k):  # type: ignore[no-untyped-def]
+        built.append(1)
+        return real(*a, **k)
+    monkeypatch.setattr(I, "Accel", counting)
+    cs = compile_scene(vrtools.load(CORNELL), width=16, height=16)
+    for tile in [(0, 0, 8, 8), (8, 0, 16, 8), (0, 8, 8, 16), (8, 8, 16, 16)]:
+        render_tile(cs, tile, 1, spp=2)
+    render_compiled(cs, spp=2, seed=1)
+    assert len(built) == 1 and list(cs.tracers) == [64]
+    render_compiled(cs, spp=2, seed=1, max_depth=3)         # another depth: another tracer
+    assert len(cs.tracers) == 2
+    other = compile_scene(vrtools.load(CORNELL), width=16, height=16)
+    render_tile(other, (0, 0, 8, 8), 1, spp=2)
+    assert other.tracers[64] is not cs.tracers[64]
+
+
+def test_threads_sharing_a_tracer_count_their_own_rays() -> None:
+    """Tiles traced at once by two threads (a Dask worker of several threads) through the scene's
+    one tracer give the pixels and ray counts each gives alone."""
+    from concurrent.futures import ThreadPoolExecutor
+    cs = compile_scene(vrtools.load(CORNELL), width=48, height=32)
+    tiles = [(0, 0, 24, 32), (24, 0, 48, 32)]
+    alone = [render_tile(cs, t, 3, spp=8) for t in tiles]
+    with ThreadPoolExecutor(2) as pool:
+        together = list(pool.map(lambda t: render_tile(cs, t, 3, spp=8), tiles))
+    for a, b in zip(alone, together):
+        assert a.rays == b.rays > 0 and np.array_equal(a.image, b.image)

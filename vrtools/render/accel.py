@@ -1,5 +1,7 @@
 """Batched ray queries over embreex (float32, robust BVH), split over 2 threads for big batches
-(unless the caller already queries from several threads: ``split`` None)."""
+(unless the caller already queries from several threads: ``split`` None). Queries are safe from
+several threads at once once the BVH is built (:meth:`Accel.build`); each thread's rays are
+counted on their own (:attr:`Accel.rays`)."""
 
 from __future__ import annotations
 
@@ -17,17 +19,32 @@ class Accel:
         self.split = split   # batches of at least this many rays run on 2 threads; None: never
         self.scene = None
         self.pool = ThreadPoolExecutor(max_workers=2)
-        self.rays = 0
-        self._count = threading.Lock()   # queries may come from several render threads
+        self._counts = threading.local()   # queries may come from several render threads
         if self.n:
             from embreex import mesh_construction, rtcore, rtcore_scene
             self.device = rtcore.EmbreeDevice()
             self.scene = rtcore_scene.EmbreeScene(self.device)
             mesh_construction.TriangleMesh(self.scene, np.ascontiguousarray(tri, dtype=np.float32))
 
+    @property
+    def rays(self) -> int:
+        """Rays queried so far by the calling thread (a tracer shared by threads counts each one's own)."""
+        return getattr(self._counts, "n", 0)
+
+    @rays.setter
+    def rays(self, n: int) -> None:
+        self._counts.n = n
+
     def _add(self, n: int) -> None:
-        with self._count:
-            self.rays += n
+        self.rays = self.rays + n
+
+    def build(self) -> None:
+        """Build the BVH now (embree builds it on the first query, which must not race another)."""
+        o, d = np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]])
+        before = self.rays
+        self.intersect(o, d)
+        self.occluded(o, d, np.ones(1))
+        self.rays = before
 
     def _run(self, fn, n: int):  # type: ignore[no-untyped-def]
         if self.split is None or n < self.split:

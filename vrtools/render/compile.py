@@ -56,6 +56,9 @@ class CompiledScene:
     region: tuple[int, int, int, int] | None = None   # SettingsOutput's render region (x0, y0, x1, y1)
     save_alpha: bool = True    # SettingsOutput img_noAlpha off: the outputs carry alpha
     time: float | None = None  # the frame animated values were read at (None: their first keys)
+    tracers: dict[int, Any] = field(default_factory=dict, init=False, repr=False, compare=False)
+    """The ray tracers built for this scene, by path depth (integrator.shared_tracer: one BVH for
+    every render and tile of it in a process)."""
 
 
 def _pick_camera(scene: Scene, name: str | None, w: Warnings) -> Any:

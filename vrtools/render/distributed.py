@@ -4,7 +4,9 @@ A task is ``(handle, tile)`` or ``(handle, frame)``: the handle (``executor.shar
 :class:`RenderSpec` -- the scene file's absolute path and the render's options, a few hundred bytes --
 to each worker once, and a worker process keeps the scene it compiled (or, for frames, parsed) in a
 small module-level cache keyed by the spec's token, so that it compiles once however many of the
-render's tasks it runs.
+render's tasks it runs; the compiled scene keeps its tracer (``integrator.shared_tracer``), so the
+worker builds the BVH once too (per tile, a million triangles cost ~1.2 s: 16 tiles of such a scene
+took 20.0 s in one process before, 1.5 s since).
 
 - :func:`render_tiles`: the image cut by :func:`split_tiles`, one :func:`~vrtools.render.render_tile`
   per task, put together by :func:`~vrtools.render.merge_tiles`: the same image, variance, spp map

@@ -18,6 +18,7 @@ passed through; depth is measured from the camera.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from typing import Any
 
@@ -75,12 +76,9 @@ class Tracer:
     def warm(self) -> None:
         """Build every BVH now (embree builds one on its first query), e.g. before worker processes
         are forked, so that they share it instead of each building its own."""
-        o, d = np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]])
         for accel in (self.accel, self.lights.mesh_accel):
             if accel is not None:
-                accel.intersect(o, d)
-                accel.occluded(o, d, np.ones(1))
-                accel.rays = 0
+                accel.build()
 
     def _advance(self, o: np.ndarray, d: np.ndarray) -> np.ndarray:
         """Move far camera origins up to the scene's bounds (in float64) before the float32 trace."""
@@ -470,6 +468,24 @@ class Tracer:
             stats.nonfinite += int(bad.sum())
             out[bad] = 0.0
         return out
+
+
+_TRACERS_LOCK = threading.Lock()
+
+
+def shared_tracer(cs: CompiledScene, max_depth: int = 64) -> Tracer:
+    """The tracer of ``cs`` at ``max_depth``, built (BVHs included) the first time and kept with the
+    compiled scene: every render of it in this process -- each tile a worker renders, each render of
+    a benchmark -- shares one instead of building its own (a million triangles take about 1.3 s to
+    build). It is ``threaded`` (embree queries not split again), safe to trace from several threads
+    at once, each counting its own rays."""
+    with _TRACERS_LOCK:
+        tracer = cs.tracers.get(max_depth)
+        if tracer is None:
+            tracer = Tracer(cs, max_depth=max_depth, threaded=True)
+            tracer.warm()
+            cs.tracers[max_depth] = tracer
+        return tracer
 
 
 def _by_camera(sub: np.ndarray, cam: np.ndarray) -> list[tuple[np.ndarray, bool]]:

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..tasks import available_cores
 from .film import pixel_slice
-from .integrator import PassStats, Tracer
+from .integrator import PassStats, Tracer, shared_tracer
 from .sequence import Sampler, splitmix64, to_unit
 
 CHUNK = 262144      # samples per Tracer.trace call
@@ -125,7 +125,7 @@ class LocalRunner:
     jobs = 1
 
     def __init__(self, cs: Any, max_depth: int, seed: int, low_discrepancy: bool = True) -> None:
-        self.tracer = Tracer(cs, max_depth=max_depth, threaded=True)
+        self.tracer = shared_tracer(cs, max_depth)
         self.cs, self.seed, self.ld = cs, seed, low_discrepancy
         self.rays = 0
 
@@ -229,8 +229,7 @@ class ProcessRunner:
         self.rays = 0
         self.pixels = _shared((n_pixels,), np.int64)
         self.sums = _shared((n_pixels, WIDTH), np.float64)
-        tracer = Tracer(cs, max_depth=max_depth, threaded=True)
-        tracer.warm()          # one BVH, built here and shared copy-on-write by the workers
+        tracer = shared_tracer(cs, max_depth)   # its BVH built here, shared copy-on-write by the workers
         _FORKED.clear()
         _FORKED.update(cs=cs, tracer=tracer, seed=seed, ld=low_discrepancy, pixels=self.pixels, sums=self.sums)
         self.pool = mp.get_context("fork").Pool(jobs, initializer=_worker_init)
