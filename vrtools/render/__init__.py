@@ -38,9 +38,9 @@ from .safety import RenderTooLarge, check_render_memory, quiet_numpy, zero_nonfi
 from .sampling import DEFAULT_SPP, MIN_NOISE_SAMPLES, EndlessRender, Sampling, command_line, refuse_endless
 
 RenderProgress = Callable[[str, float, str], None]
-"""``progress(stage, fraction, detail)``: "compiling" at 0 (render_scene), then while and after
-rounds of passes are traced "sampling" (fraction 0..1, non-decreasing, below 1), and once at the end "done" at 1.0: the
-call of a :class:`vrtools.progress.ProgressBar`."""
+"""``progress(stage, fraction, detail)``: "compiling" at 0 (render_scene), then while rounds of
+passes are traced and after each "sampling" (fraction 0..1, non-decreasing, below 1), and once at
+the end "done" at 1.0: the call of a :class:`vrtools.progress.ProgressBar`."""
 
 MIN_ADAPTIVE_SPP = MIN_NOISE_SAMPLES   # passes before the first noise check when the scene does not say
 
@@ -405,7 +405,7 @@ def _render(cs: CompiledScene, *, spp: int | None, time_limit: float | None, noi
 
 def _progress(passes: float, spp: int | None, time_limit: float | None, noise_threshold: float | None,
               elapsed: float, active: int, region_px: int, rays: int) -> tuple[float, str]:
-    """(fraction done, detail) after a round: the furthest of the passes against ``spp``, the time
+    """(fraction done, detail) at ``passes`` (fractional within a round): the furthest of the passes against ``spp``, the time
     against ``time_limit`` and the converged pixels against the region (each one non-decreasing),
     short of 1 (only the end is 1); the detail says passes, active pixels, speed and time left."""
     fractions, left = [], []
