@@ -405,9 +405,10 @@ def _render(cs: CompiledScene, *, spp: int | None, time_limit: float | None, noi
 
 def _progress(passes: float, spp: int | None, time_limit: float | None, noise_threshold: float | None,
               elapsed: float, active: int, region_px: int, rays: int) -> tuple[float, str]:
-    """(fraction done, detail) at ``passes`` (fractional within a round): the furthest of the passes against ``spp``, the time
-    against ``time_limit`` and the converged pixels against the region (each one non-decreasing),
-    short of 1 (only the end is 1); the detail says passes, active pixels, speed and time left."""
+    """(fraction done, detail) at ``passes`` (fractional within a round): the furthest of the
+    passes against ``spp``, the time against ``time_limit`` and the converged pixels against the
+    region (each one non-decreasing), short of 1 (only the end is 1); the detail says passes,
+    active pixels, speed and time left."""
     fractions, left = [], []
     if spp is not None:
         fractions.append(passes / spp)
