@@ -140,9 +140,11 @@ _ALONE: dict[str, Any] = {}     # what a forked process of independent() renders
 
 def _alone_start(cs: Any, barrier: Any) -> None:
     """Pool initializer of :func:`independent`: a tracer of the process's own (its own BVH), warmed."""
+    from vrtools.render.integrator import Tracer
     from vrtools.render.parallel import LocalRunner, limit_blas_threads
     limit_blas_threads(1)
     runner = LocalRunner(cs, 64, 1)
+    runner.tracer = Tracer(cs, max_depth=64, threaded=True)   # not the scene's shared one: a BVH of its own
     pixels = np.arange(cs.width * cs.height)
     runner.run(pixels[:4096], 0, 1)
     _ALONE.update(runner=runner, pixels=pixels, barrier=barrier)
