@@ -46,7 +46,7 @@ sys.path.insert(0, ROOT)
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 
 import vrtools  # noqa: E402
-from _machine import control  # noqa: E402
+from _machine import control, independent  # noqa: E402
 from vrtools.render import compile_scene, default_jobs, render_compiled, render_scene, tune_malloc  # noqa: E402
 
 SCENE = os.path.join(ROOT, "fixtures", "render", "cornell.vrscene")
@@ -133,48 +133,6 @@ def fastest(render: Callable[[], Any], times: int) -> Any:
         if best is None or res.summary.time_s < best.summary.time_s:
             best = res
     return best
-
-
-_ALONE: dict[str, Any] = {}     # what a forked process of independent() renders with
-
-
-def _alone_start(cs: Any, barrier: Any) -> None:
-    """Pool initializer of :func:`independent`: a tracer of the process's own (its own BVH), warmed."""
-    from vrtools.render.integrator import Tracer
-    from vrtools.render.parallel import LocalRunner, limit_blas_threads
-    limit_blas_threads(1)
-    runner = LocalRunner(cs, 64, 1)
-    runner.tracer = Tracer(cs, max_depth=64, threaded=True)   # not the scene's shared one: a BVH of its own
-    pixels = np.arange(cs.width * cs.height)
-    runner.run(pixels[:4096], 0, 1)
-    _ALONE.update(runner=runner, pixels=pixels, barrier=barrier)
-
-
-def _alone_render(passes: tuple[int, int]) -> float:
-    """Seconds for passes ``first .. first + k - 1`` of the whole image, started together with the
-    other processes' (the barrier), so that each process takes exactly one share."""
-    first, k = passes
-    _ALONE["barrier"].wait()
-    t = time.perf_counter()
-    _ALONE["runner"].run(_ALONE["pixels"], first, k)
-    return time.perf_counter() - t
-
-
-def independent(cs: Any, spp: int, jobs: int) -> float:
-    """Wall time of ``jobs`` independent renders at once, each in a process of its own with its own
-    tracer and BVH, sharing nothing, together tracing the ``spp`` passes of the image (``jobs`` 1:
-    this process alone). Against 1 process it is the speed-up the machine gives this workload's
-    NumPy and embree code with no coordination at all, the ceiling of any split over processes."""
-    import multiprocessing as mp
-    if jobs == 1:
-        ctx = mp.get_context("fork")
-        _alone_start(cs, ctx.Barrier(1))
-        return _alone_render((0, spp))
-    ctx = mp.get_context("fork")
-    barrier = ctx.Barrier(jobs)
-    shares = [(i * spp // jobs, (i + 1) * spp // jobs - i * spp // jobs) for i in range(jobs)]
-    with ctx.Pool(jobs, initializer=_alone_start, initargs=(cs, barrier)) as pool:
-        return max(pool.map(_alone_render, shares, chunksize=1))
 
 
 def scaling(spp: int, repeat: int, jobs_list: list[int]) -> None:

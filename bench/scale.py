@@ -34,7 +34,9 @@ run with this thread's affinity set to one core: a 1-process conversion otherwis
 its .vrmesh voxels on threads (``vrtools.tasks.available_cores``) and uses more than one core,
 so the parallel rows are shown again against it (1 core to 2). The control rows run the same
 pure-Python arithmetic in 1 and in ``--workers`` processes at once: on a VM whose second core is
-shared with other guests that ratio, not ``--workers``, is the ceiling of every speed-up here.
+shared with other guests that ratio, not ``--workers``, is the ceiling of every speed-up here. The
+ceiling rows trace the tiled render's passes on 1 and ``--workers`` independent processes that
+share nothing (no executor, no tiles): what the machine gives the renderer's NumPy code itself.
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ sys.path.insert(0, os.path.dirname(HERE))
 from vrtools.executor import executor_for  # noqa: E402
 
 sys.path.insert(0, HERE)
-from _machine import control, one_core  # noqa: E402
+from _machine import control, independent, one_core  # noqa: E402
 
 TARGET_MS = 50.0
 
@@ -252,7 +254,28 @@ def workloads(args: argparse.Namespace, specs: list[tuple[str, tuple[str | None,
             jobs = 1 if name == "1 process" else args.workers
             rows.append(["control: pure-Python arithmetic, the same work per process", name, f"{min(t):.2f}", "",
                          f"{jobs * one / min(t):.2f}x" if jobs > 1 else "", "", ""])
+        if args.tiles:
+            rows += render_ceiling_rows(args)
     return rows
+
+
+def render_ceiling_rows(args: argparse.Namespace) -> list[list[str]]:
+    """The tiled render's work (its image at its spp) traced by 1 and by ``--workers`` independent
+    processes sharing nothing and starting together (``_machine.independent``: no executor, no
+    tiles, no pool start): the speed-up this machine gives the renderer's NumPy code on its own, the
+    ceiling of the render rows above."""
+    import vrtools
+    from vrtools.render import compile_scene
+    scene = os.path.join(os.path.dirname(HERE), "fixtures", "render", "cornell.vrscene")
+    cs = compile_scene(vrtools.load(scene), width=args.render_width, height=args.render_width)
+    times: dict[int, list[float]] = {1: [], args.workers: []}
+    for _ in range(args.work_repeat):
+        for jobs in times:
+            times[jobs].append(independent(cs, args.render_spp, jobs))
+    one = min(times[1])
+    label = "ceiling: the render's passes on independent processes"
+    return [[label, f"{jobs} process{'es' if jobs > 1 else ''}", f"{min(t):.2f}", "",
+             f"{one / min(t):.2f}x" if jobs > 1 else "", "", ""] for jobs, t in times.items()]
 
 
 ANCHOR = "1 process (anchor)"
