@@ -36,7 +36,7 @@ def test_image_does_not_depend_on_processes_or_chunks(monkeypatch: pytest.Monkey
     monkeypatch.setattr(P, "CHUNK", 997)              # odd chunks cut passes and pixels anywhere
     _same(one, render_compiled(cs, spp=6, seed=4))
     monkeypatch.setattr(P, "CHUNK", 262144)
-    monkeypatch.setattr(P, "WAVE", 300)               # short waves: the round is cut into 9 pieces
+    monkeypatch.setattr(P, "WAVE", 300)               # short waves: the round is cut into 8 pieces
     runner = P.ProcessRunner(cs, 64, 4, 2, 48 * 40)    # two forked workers, whatever the render's size
     monkeypatch.setattr(P, "make_runner", lambda *a, **k: runner)
     monkeypatch.setattr(R, "make_runner", lambda *a, **k: runner)
@@ -52,7 +52,7 @@ def test_runners_report_progress_within_a_round(monkeypatch: pytest.MonkeyPatch)
     local: list[float] = []
     P.LocalRunner(cs, 64, 1).run(pixels, 0, 5, local.append)
     assert local == sorted(local) and len(local) == 4 and local[-1] == 1.0     # 3840 samples, 4 chunks
-    monkeypatch.setattr(P, "WAVE", 256)
+    monkeypatch.setattr(P, "WAVE", 64)                # short waves: 14 pieces
     runner = P.ProcessRunner(cs, 64, 1, 2, pixels.size)
     try:
         pieces: list[float] = []
@@ -123,15 +123,19 @@ def test_round_ends_depend_on_the_settings_only() -> None:
 def test_round_pieces_cover_the_round_and_balance_it() -> None:
     """A round's pixels are cut into contiguous pieces covering each pixel once: one a worker for a
     small round, up to PIECES_PER_JOB a worker for a big one, none shorter than a wave."""
-    for a, k, jobs in [(65536, 1, 2), (65536, 32, 2), (65536, 256, 4), (100, 3, 2), (7, 1, 8), (40000, 1, 2)]:
+    for a, k, jobs in [(65536, 1, 2), (65536, 32, 2), (65536, 256, 4), (100, 3, 2), (7, 1, 8), (40000, 1, 2),
+                       (45760, 16, 2), (17864, 85, 2), (2946, 165, 3), (300000, 1, 2)]:
         edges = P.round_pieces(a, k, jobs)
         assert edges[0] == 0 and edges[-1] == a and np.all(np.diff(edges) > 0)
         pieces = len(edges) - 1
         assert pieces <= jobs * P.PIECES_PER_JOB
         if pieces > 1:
             assert np.diff(edges).min() * k >= P.WAVE
+        if pieces >= jobs:
+            assert pieces % jobs == 0, (a, k, jobs, pieces)       # equal pieces share out evenly
     assert len(P.round_pieces(65536, 1, 2)) - 1 == 2                   # two waves: one a worker
     assert len(P.round_pieces(65536, 32, 2)) - 1 == 2 * P.PIECES_PER_JOB  # 64 waves: eight a worker
+    assert len(P.round_pieces(45760, 16, 2)) - 1 == 4                      # 22 waves: two a worker, not 5
 
 
 class _EchoTracer:

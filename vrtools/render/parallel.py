@@ -208,13 +208,17 @@ PIECES_PER_JOB = 8
 
 def round_pieces(a: int, k: int, jobs: int) -> np.ndarray:
     """Where a round of ``k`` passes over ``a`` pixels is cut for ``jobs`` workers (piece i is pixels
-    edges[i]..edges[i + 1]): one piece a worker at least (when each gets a wave), up to
-    PIECES_PER_JOB a worker when the pieces stay PIECE_WAVES waves long, so that a worker slowed by
-    a busy machine takes fewer pieces instead of holding up the round's end."""
+    edges[i]..edges[i + 1]): a piece is at least a wave of samples, and once there are enough for a
+    piece a worker, the count is a multiple of ``jobs`` -- up to PIECES_PER_JOB a worker while the
+    pieces stay PIECE_WAVES waves long -- so that equal pieces share out evenly, and a worker slowed
+    by a busy machine takes fewer of them instead of holding up the round's end (5 equal pieces on 2
+    workers would leave one doing 3)."""
     samples = a * k
-    pieces = max(jobs, min(jobs * PIECES_PER_JOB, samples // (PIECE_WAVES * WAVE)))
-    pieces = max(1, min(pieces, samples // WAVE, a))
-    return np.linspace(0, a, pieces + 1).astype(np.int64)
+    most = max(1, min(samples // WAVE, a))
+    if most < jobs:
+        return np.linspace(0, a, most + 1).astype(np.int64)
+    per_job = max(1, min(PIECES_PER_JOB, samples // (PIECE_WAVES * WAVE * jobs), most // jobs))
+    return np.linspace(0, a, jobs * per_job + 1).astype(np.int64)
 
 
 class ProcessRunner:
