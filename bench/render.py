@@ -6,7 +6,8 @@ depth), rendered in --ref-parts independent parts whose spread measures its own 
 is taken off every image's mean squared error (it adds to all of them alike and pulls every ratio
 towards 1). Reports wall time, RMSE (and the raw one), RMSE without the light's edge pixels,
 relMSE, the image mean against the reference mean (bias), and Mrays/s for ours. Every timed
-render, ours and Mitsuba's, is run --best-of times and its fastest time kept.
+render, ours and Mitsuba's, is run --best-of times, in interleaved rounds (every render once, then
+every render again: a drifting VM shifts them all alike), and its fastest time kept.
 
     .venv/bin/python bench/render.py [--spp 4 16 64] [--ref-spp 1024] [--variants scalar_rgb ...]
     .venv/bin/python bench/render.py --scaling [--scaling-spp 32] [--repeat 3] [--jobs 2]   # 1 vs N processes
@@ -124,15 +125,26 @@ def plot(rows: list[tuple], path: str, title: str = "Cornell box 256x256: error 
     plt.close(fig)
 
 
-def fastest(render: Callable[[], Any], times: int) -> Any:
-    """The result of ``render()`` run ``times`` times whose summary took the least time (the image is
-    the same every time: same seed), so that every renderer's point is its best of as many runs."""
-    best = None
+Run = tuple[np.ndarray, float, Any]
+"""One timed render: its image, its time, and our summary (None for Mitsuba's)."""
+
+
+def interleaved(renders: list[Callable[[], Run]], times: int) -> list[Run]:
+    """Every render run ``times`` times in interleaved rounds (each once, then each again) and its
+    fastest run kept (the image is the same every time: same seed). A VM whose speed drifts during
+    the run then slows every renderer's points alike, instead of whichever ran in a slow spell: in
+    one run with ours all first and Mitsuba's after, our renders took 1.7x their usual time."""
+    best: list[Run | None] = [None] * len(renders)
     for _ in range(max(1, times)):
-        res = render()
-        if best is None or res.summary.time_s < best.summary.time_s:
-            best = res
-    return best
+        for i, render in enumerate(renders):
+            run = render()
+            if best[i] is None or run[1] < best[i][1]:   # type: ignore[index]
+                best[i] = run
+    return best  # type: ignore[return-value]
+
+
+def _ours(res: Any) -> Run:
+    return res.image, res.summary.time_s, res.summary
 
 
 def scaling(spp: int, repeat: int, jobs_list: list[int]) -> None:
@@ -228,31 +240,26 @@ def main() -> None:
           f"{'Mrays/s':>9}")
     rows = []
     scene = vrtools.load(SCENE)
+    # (row name, label, spp or threshold, render): ours at fixed counts, ours adaptive, Mitsuba's
+    jobs: list[tuple[str, str, float, Callable[[], Run]]] = []
     for spp in args.spp:
-        res = fastest(lambda: render_scene(scene, spp=spp, seed=1, jobs=args.jobs), args.best_of)
-        s = res.summary
-        img = res.image
-        r = metrics(img, ref, mask, ref_var)
-        rows.append(("ours", spp, s.time_s, *r))
-        print(f"{'vrtools.render':<22}{spp:>6}{s.time_s:>9.2f}{r[0]:>10.4f}{r[3]:>8.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
-              f"{img.mean() / ref.mean():>10.4f}{s.mrays_per_s:>9.2f}")
+        jobs.append(("ours", "vrtools.render", spp,
+                     lambda spp=spp: _ours(render_scene(scene, spp=spp, seed=1, jobs=args.jobs))))
     for th in args.thresholds:
-        res = fastest(lambda: render_scene(scene, noise_threshold=th, spp=args.adaptive_max_spp, seed=1,
-                                           jobs=args.jobs), args.best_of)
-        s = res.summary
-        r = metrics(res.image, ref, mask, ref_var)
-        rows.append(("adaptive", round(s.mean_spp), s.time_s, *r))
-        print(f"{'vrtools.render t=' + format(th, 'g'):<22}{s.mean_spp:>6.0f}{s.time_s:>9.2f}{r[0]:>10.4f}{r[3]:>8.4f}"
-              f"{r[1]:>11.4f}"
-              f"{r[2]:>10.5f}{res.image.mean() / ref.mean():>10.4f}{s.mrays_per_s:>9.2f}")
+        jobs.append(("adaptive", "vrtools.render t=" + format(th, "g"), th,
+                     lambda th=th: _ours(render_scene(scene, noise_threshold=th, spp=args.adaptive_max_spp, seed=1,
+                                                      jobs=args.jobs))))
     for variant in args.variants:
         for spp in args.spp:
-            runs = [render_mitsuba(variant, spp, seed=7, python=pythons[variant]) for _ in range(args.best_of)]
-            img, t = runs[0][0], min(t for _, t in runs)      # the same image each time (same seed)
-            r = metrics(img, ref, mask, ref_var)
-            rows.append((variant, spp, t, *r))
-            print(f"{'mitsuba ' + variant:<22}{spp:>6}{t:>9.2f}{r[0]:>10.4f}{r[3]:>8.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
-                  f"{img.mean() / ref.mean():>10.4f}{'':>9}")
+            jobs.append((variant, "mitsuba " + variant, spp,
+                         lambda v=variant, spp=spp: (*render_mitsuba(v, spp, seed=7, python=pythons[v]), None)))
+    for (name, label, spp, _), (img, t, s) in zip(jobs, interleaved([j[3] for j in jobs], args.best_of)):
+        r = metrics(img, ref, mask, ref_var)
+        n = spp if s is None or name == "ours" else s.mean_spp
+        rows.append((name, round(n), t, *r))
+        speed = f"{s.mrays_per_s:>9.2f}" if s is not None else f"{'':>9}"
+        print(f"{label:<22}{n:>6.0f}{t:>9.2f}{r[0]:>10.4f}{r[3]:>8.4f}{r[1]:>11.4f}{r[2]:>10.5f}"
+              f"{img.mean() / ref.mean():>10.4f}{speed}")
     # equal-time ratio: interpolate log RMSE against log time for each renderer
     ours = [(t, e) for n, _, t, e, *_ in rows if n == "ours"]
     for variant in args.variants:
