@@ -55,24 +55,29 @@ _ALONE: dict[str, Any] = {}     # what a forked process of independent() renders
 
 
 def _alone_start(cs: Any, barrier: Any) -> None:
-    """Pool initializer of :func:`independent`: a tracer of the process's own (its own BVH), warmed."""
+    """Pool initializer of :func:`independent`: a tracer of the process's own (not the compiled
+    scene's shared one, which a forked process would inherit: a BVH of its own), warmed."""
     from vrtools.render.integrator import Tracer
-    from vrtools.render.parallel import LocalRunner, limit_blas_threads
+    from vrtools.render.parallel import limit_blas_threads
     limit_blas_threads(1)
-    runner = LocalRunner(cs, 64, 1)
-    runner.tracer = Tracer(cs, max_depth=64, threaded=True)   # not the scene's shared one: a BVH of its own
-    pixels = np.arange(cs.width * cs.height)
-    runner.run(pixels[:4096], 0, 1)
-    _ALONE.update(runner=runner, pixels=pixels, barrier=barrier)
+    tracer = Tracer(cs, max_depth=64, threaded=True)
+    tracer.warm()
+    _ALONE.update(cs=cs, tracer=tracer, pixels=np.arange(cs.width * cs.height), barrier=barrier)
+    _trace((0, 1), _ALONE["pixels"][:4096])
+
+
+def _trace(passes: tuple[int, int], pixels: np.ndarray) -> None:
+    from vrtools.render.parallel import trace_pixels
+    cs = _ALONE["cs"]
+    trace_pixels(_ALONE["tracer"], pixels, passes[0], passes[1], cs.width, 1, cs.pixel_filter)
 
 
 def _alone_render(passes: tuple[int, int]) -> float:
     """Seconds for passes ``first .. first + k - 1`` of the whole image, started together with the
     other processes' (the barrier), so that each process takes exactly one share."""
-    first, k = passes
     _ALONE["barrier"].wait()
     t = time.perf_counter()
-    _ALONE["runner"].run(_ALONE["pixels"], first, k)
+    _trace(passes, _ALONE["pixels"])
     return time.perf_counter() - t
 
 

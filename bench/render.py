@@ -240,22 +240,22 @@ def main() -> None:
           f"{'Mrays/s':>9}")
     rows = []
     scene = vrtools.load(SCENE)
-    # (row name, label, spp or threshold, render): ours at fixed counts, ours adaptive, Mitsuba's
-    jobs: list[tuple[str, str, float, Callable[[], Run]]] = []
+    # (row name, label, spp (None: adaptive, its mean spp), render): ours fixed and adaptive, Mitsuba's
+    renders: list[tuple[str, str, int | None, Callable[[], Run]]] = []
     for spp in args.spp:
-        jobs.append(("ours", "vrtools.render", spp,
-                     lambda spp=spp: _ours(render_scene(scene, spp=spp, seed=1, jobs=args.jobs))))
+        renders.append(("ours", "vrtools.render", spp,
+                        lambda spp=spp: _ours(render_scene(scene, spp=spp, seed=1, jobs=args.jobs))))
     for th in args.thresholds:
-        jobs.append(("adaptive", "vrtools.render t=" + format(th, "g"), th,
-                     lambda th=th: _ours(render_scene(scene, noise_threshold=th, spp=args.adaptive_max_spp, seed=1,
-                                                      jobs=args.jobs))))
+        renders.append(("adaptive", "vrtools.render t=" + format(th, "g"), None,
+                        lambda th=th: _ours(render_scene(scene, noise_threshold=th, spp=args.adaptive_max_spp,
+                                                         seed=1, jobs=args.jobs))))
     for variant in args.variants:
         for spp in args.spp:
-            jobs.append((variant, "mitsuba " + variant, spp,
-                         lambda v=variant, spp=spp: (*render_mitsuba(v, spp, seed=7, python=pythons[v]), None)))
-    for (name, label, spp, _), (img, t, s) in zip(jobs, interleaved([j[3] for j in jobs], args.best_of)):
+            renders.append((variant, "mitsuba " + variant, spp,
+                            lambda v=variant, spp=spp: (*render_mitsuba(v, spp, seed=7, python=pythons[v]), None)))
+    for (name, label, spp, _), (img, t, s) in zip(renders, interleaved([r[3] for r in renders], args.best_of)):
         r = metrics(img, ref, mask, ref_var)
-        n = spp if s is None or name == "ours" else s.mean_spp
+        n = s.mean_spp if spp is None else spp
         rows.append((name, round(n), t, *r))
         speed = f"{s.mrays_per_s:>9.2f}" if s is not None else f"{'':>9}"
         print(f"{label:<22}{n:>6.0f}{t:>9.2f}{r[0]:>10.4f}{r[3]:>8.4f}{r[1]:>11.4f}{r[2]:>10.5f}"

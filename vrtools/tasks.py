@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 from typing import Any, Callable, Iterable, Iterator, Protocol
 
+
 def available_cores() -> int:
     """The cores this process may run on (its CPU affinity where the platform tells it): how many
     workers or threads a batch, a render or a decode may keep busy."""

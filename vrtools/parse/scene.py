@@ -447,6 +447,7 @@ def _decode_threads() -> int:
     """Threads :meth:`Scene.decode_each` inflates on: the cores this process may use, at most 4."""
     return min(4, available_cores())
 
+
 class Scene:
     """Plugins of a file and everything it includes, in file order."""
 

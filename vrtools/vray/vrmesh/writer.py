@@ -124,7 +124,7 @@ def encode_vrmesh(frames: list[TriMesh], *, faces_per_voxel: int = 10000, previe
 def _workers() -> int:
     """Threads that compress voxels: the cores this process may use (a pinned or cgroup-limited
     worker gets as many threads as cores), at most 4."""
-    return max(1, min(4, available_cores()))
+    return min(4, available_cores())
 
 
 def _check_options(frames: list[TriMesh], faces_per_voxel: int, preview_faces: int, preview_type: str,
